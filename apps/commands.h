@@ -1,0 +1,13 @@
+// SPDX-License-Identifier: MIT
+// The irtrack subcommands. Each Add*Command registers one subcommand on the
+// CLI11 app; its callback throws irtrack::Error on bad input or failure and
+// irtrack_main.cc turns that into a message and an exit code.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace irtrack::apps {
+
+void AddSimulateCommand(CLI::App& app);
+
+}  // namespace irtrack::apps

@@ -1,0 +1,34 @@
+// SPDX-License-Identifier: MIT
+// irtrack: the command line. Exit codes: 0 success, 1 runtime failure
+// (no convergence, unreadable data), 2 bad configuration or usage.
+#include <cstdio>
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "apps/commands.h"
+#include "core/error.h"
+#include "core/version.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"irtrack: ballistic trajectory and impact estimation from GEO staring IR cameras"};
+  app.set_version_flag("--version", std::string("irtrack ") + irtrack::kVersion);
+  app.require_subcommand(1);
+  irtrack::apps::AddSimulateCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  } catch (const irtrack::ConfigError& e) {
+    std::cerr << "irtrack: error: " << e.what() << "\n";
+    return 2;
+  } catch (const irtrack::Error& e) {
+    std::cerr << "irtrack: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "irtrack: internal error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,45 @@
+# SPDX-License-Identifier: MIT
+# irtrack_add_library(NAME name SRCS ... DEPS ...): one library per module,
+# with the project's warnings and include root.
+# irtrack_add_test(NAME module/test SRCS ... DEPS ... [LABELS ...]): a
+# GoogleTest binary registered with CTest under the name module/test.
+
+set(IRTRACK_WARNINGS -Wall -Wextra -Wpedantic)
+
+function(irtrack_set_common target)
+  target_compile_options(${target} PRIVATE ${IRTRACK_WARNINGS})
+  if(IRTRACK_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(IRTRACK_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+function(irtrack_add_library)
+  cmake_parse_arguments(ARG "" "NAME" "SRCS;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(${ARG_NAME} STATIC ${ARG_SRCS})
+  target_include_directories(${ARG_NAME} PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+  target_link_libraries(${ARG_NAME} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  irtrack_set_common(${ARG_NAME})
+endfunction()
+
+function(irtrack_add_test)
+  cmake_parse_arguments(ARG "" "NAME;TIMEOUT" "SRCS;DEPS;LABELS" ${ARGN})
+  string(REPLACE "/" "_" target ${ARG_NAME})
+  add_executable(${target} ${ARG_SRCS})
+  target_link_libraries(${target} PRIVATE ${ARG_DEPS} irtrack_testutil GTest::gtest GTest::gtest_main)
+  irtrack_set_common(${target})
+  add_test(NAME ${ARG_NAME} COMMAND ${target})
+  set_tests_properties(${ARG_NAME} PROPERTIES
+    ENVIRONMENT "IRTRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(ARG_LABELS)
+    set_tests_properties(${ARG_NAME} PROPERTIES LABELS "${ARG_LABELS}")
+  else()
+    set_tests_properties(${ARG_NAME} PROPERTIES LABELS "unit")
+  endif()
+  if(ARG_TIMEOUT)
+    set_tests_properties(${ARG_NAME} PROPERTIES TIMEOUT ${ARG_TIMEOUT})
+  endif()
+endfunction()

@@ -1,0 +1,105 @@
+// SPDX-License-Identifier: MIT
+// The simulated world of a scenario YAML: vehicle, launch, pitch program,
+// flight options, line-of-sight options and the satellites with their
+// cameras. Later stages parse their own sections (render, detect, estimate)
+// from the same file; apps/ checks that no unknown top-level key remains.
+//
+// Keys (units in the names; every physical quantity is required):
+//   schema_version: 1
+//   scenario: {name, seed, epoch_utc}
+//   launch: {latitude_deg, longitude_deg, altitude_m, azimuth_deg}
+//   vehicle: {launch_mass_kg, propellant_mass_kg, thrust_vac_n,
+//             nozzle_exit_area_m2, burn_time_s, reference_area_m2,
+//             cd_mach: [...], cd: [...], cl_alpha_per_rad,
+//             attitude_time_constant_s}
+//   pitch_program: {vertical_rise_s, kick_duration_s, kick_angle_deg,
+//                   cutoff_time_s (optional, default: burn-out)}
+//   flight: {terminal_altitude_m (100 km), sample_step_s (0.02),
+//            max_duration_s (3600)}                        (optional)
+//   line_of_sight: {light_time (true), aberration (true),
+//                   earth_margin_m (100 km)}                (optional)
+//   satellites: - {id, latitude_deg, longitude_deg, altitude_m,
+//                  camera: {width_px, height_px, fov_deg: [x, y],
+//                           frame_rate_hz, first_frame_s,
+//                           pointing: {mode: look_at, latitude_deg,
+//                                      longitude_deg, altitude_m}
+//                                   | {mode: pan_tilt, pan_deg, tilt_deg}
+//                                   | {mode: track_center}}}
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/config_reader.h"
+#include "sim/flight.h"
+#include "sim/line_of_sight.h"
+#include "sim/satellite_camera.h"
+
+namespace irtrack::sim {
+
+struct PointingConfig {
+  enum class Mode { kLookAt, kPanTilt, kTrackCenter };
+  Mode mode = Mode::kLookAt;
+  Geodetic look_at;       // kLookAt
+  double pan_rad = 0.0;   // kPanTilt
+  double tilt_rad = 0.0;  // kPanTilt
+};
+
+struct CameraConfig {
+  int width_px = 0;
+  int height_px = 0;
+  double fov_x_rad = 0.0;
+  double fov_y_rad = 0.0;
+  double frame_rate_hz = 0.0;
+  double first_frame_s = 0.0;  // [s] mid-exposure time of frame 0 (the camera's phase)
+  PointingConfig pointing;
+};
+
+struct SatelliteConfig {
+  std::string id;
+  Geodetic position;
+  CameraConfig camera;
+};
+
+struct Scenario {
+  std::string file;  // where it was read from
+  std::string name;
+  std::uint64_t seed = 0;
+  std::string epoch_utc;
+  LaunchSite launch;
+  VehicleConfig vehicle;
+  PitchProgram pitch_program;
+  FlightOptions flight;
+  LosOptions line_of_sight;
+  double earth_margin_m = 100e3;  // [m] atmosphere shell of the occlusion test
+  std::vector<SatelliteConfig> satellites;
+};
+
+// Reads the sim sections of a scenario file (and schema_version). Throws
+// ConfigError naming file:line: key on any bad value; does not check
+// top-level keys it does not own.
+Scenario ParseScenario(const ConfigReader& root);
+
+// The cameras of a scenario for a given truth (track_center pointing and the
+// number of frames, from first_frame_s to impact, depend on it).
+std::vector<SatelliteCamera> BuildCameras(const Scenario& scenario, const TruthTrajectory& truth);
+
+// Flies the scenario's vehicle.
+TruthTrajectory SimulateScenario(const Scenario& scenario);
+
+// Apparent image position of the truth in one camera at frame k.
+struct TrackPoint {
+  long long frame = 0;
+  double t_s = 0.0;
+  Eigen::Vector2d pixel = Eigen::Vector2d::Constant(-1.0);  // apparent (u, v) [px]
+  bool in_front = false;  // projection defined (target in front of the camera)
+  bool in_fov = false;
+  bool visible = false;   // in the FOV and the line of sight clears the Earth
+  double range_m = 0.0;
+  double emit_time_s = 0.0;
+};
+TrackPoint ApparentTrackPoint(const SatelliteCamera& camera, const TruthTrajectory& truth,
+                              long long frame, const LosOptions& options, double earth_margin_m);
+
+}  // namespace irtrack::sim

@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: MIT
+// Files of `irtrack simulate` (and of every dataset):
+//   truth/trajectory.csv  t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,lat_deg,lon_deg,alt_m,phase,mass_kg,thrust_n
+//   truth/events.yaml     launch, burnout, apogee, terminal, impact: time, geodetic, ECEF state
+//   cameras.yaml          per camera: id, position_ecef_m, cam_from_ecef (rows = camera
+//                         x, y, z axes in ECEF), fx_px, fy_px, cx_px, cy_px, width_px,
+//                         height_px, frame_rate_hz, first_frame_s, num_frames
+//   <camera_id>/track.csv frame,t_s,u_px,v_px,in_fov,visible,range_m
+// Every file is written atomically (temporary name, then rename).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "sim/flight.h"
+#include "sim/satellite_camera.h"
+#include "sim/scenario.h"
+
+namespace irtrack::sim {
+
+// trajectory.csv text, sampled every 1/rate_hz from launch to impact (and the impact itself).
+std::string TrajectoryCsv(const TruthTrajectory& truth, double rate_hz);
+std::string EventsYaml(const TruthTrajectory& truth);
+std::string CamerasYaml(const std::vector<SatelliteCamera>& cameras);
+std::string TrackCsv(const std::vector<TrackPoint>& track);
+
+// Reads cameras.yaml; errors name the file, line and key. Keys other than
+// those above (e.g. a renderer's `sensor` block) are left to their readers.
+std::vector<SatelliteCamera> ReadCamerasYaml(const std::filesystem::path& path);
+
+// The apparent track of the truth in a camera, one point per frame.
+std::vector<TrackPoint> ApparentTrack(const SatelliteCamera& camera, const TruthTrajectory& truth,
+                                      const Scenario& scenario);
+
+// Writes truth/, cameras.yaml and <id>/track.csv under `dir` (which exists).
+void WriteSimulation(const std::filesystem::path& dir, const Scenario& scenario,
+                     const TruthTrajectory& truth, const std::vector<SatelliteCamera>& cameras);
+
+// The human summary printed by `irtrack simulate`: range, apogee, burn-out
+// state, flight time, and per camera the metres per pixel at the target and
+// the share of frames in which the target is visible (a camera that never
+// sees the target is said plainly).
+std::string SimulationSummary(const Scenario& scenario, const TruthTrajectory& truth,
+                              const std::vector<SatelliteCamera>& cameras);
+
+}  // namespace irtrack::sim
