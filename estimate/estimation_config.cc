@@ -1,0 +1,61 @@
+// SPDX-License-Identifier: MIT
+#include "estimate/estimation_config.h"
+
+namespace irtrack::estimate {
+
+EstimationConfig ParseEstimationConfig(const ConfigReader& root) {
+  EstimationConfig c;
+  const auto r = root.OptionalMap("estimate");
+  if (!r) return c;
+  c.burnout_margin_s = r->NumberOr("burnout_margin_s", 3.0, 0.0, 600.0);
+  if (r->Has("window")) {
+    try {
+      c.window = WindowOptions::Parse(r->String("window"), "estimate.window");
+    } catch (const ConfigError& e) {
+      r->Fail("window", e.what());
+    }
+  }
+  const std::string drag =
+      r->ChoiceOr("drag_model", "none", {"none", "ballistic_coefficient", "vehicle"});
+  if (drag == "ballistic_coefficient") {
+    c.drag = EstimationConfig::Drag::kBallisticCoefficient;
+    c.ballistic_coefficient_kgpm2 = r->Number("ballistic_coefficient_kgpm2", 1.0, 1e7);
+  } else if (drag == "vehicle") {
+    c.drag = EstimationConfig::Drag::kVehicle;
+  }
+  c.gravity_degree = static_cast<int>(r->IntegerOr("gravity_degree", 8, 2, 8));
+  c.solver.robust_loss_sigma = r->NumberOr("robust_loss_sigma", 3.0, 0.0, 100.0);
+  c.paper.polynomial_degree = static_cast<int>(r->IntegerOr("paper_polynomial_degree", 3, 1, 12));
+  if (r->Has("light_time")) c.light_time = r->Bool("light_time");
+  if (r->Has("aberration")) c.aberration = r->Bool("aberration");
+  r->RejectUnknownKeys();
+  return c;
+}
+
+sim::BallisticModel MakeDynamics(const EstimationConfig& config, const sim::Scenario& scenario) {
+  sim::BallisticModel model;
+  model.gravity = sim::Wgs84Zonals(config.gravity_degree);
+  switch (config.drag) {
+    case EstimationConfig::Drag::kNone: break;
+    case EstimationConfig::Drag::kBallisticCoefficient:
+      model.drag = sim::DragModel::FromBallisticCoefficient(config.ballistic_coefficient_kgpm2);
+      break;
+    case EstimationConfig::Drag::kVehicle:
+      model.drag.enabled = true;
+      model.drag.mass_kg = scenario.vehicle.DryMass();
+      model.drag.reference_area_m2 = scenario.vehicle.reference_area_m2;
+      model.drag.cd_mach = scenario.vehicle.cd_mach;
+      model.drag.cd = scenario.vehicle.cd;
+      break;
+  }
+  return model;
+}
+
+sim::LosOptions MakeLosOptions(const EstimationConfig& config, const sim::Scenario& scenario) {
+  sim::LosOptions los = scenario.line_of_sight;
+  if (config.light_time) los.light_time = *config.light_time;
+  if (config.aberration) los.aberration = *config.aberration;
+  return los;
+}
+
+}  // namespace irtrack::estimate

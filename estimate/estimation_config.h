@@ -1,0 +1,52 @@
+// SPDX-License-Identifier: MIT
+// The `estimate:` section of a scenario file, and how it turns into the
+// estimator's dynamics model.
+//
+//   estimate:
+//     burnout_margin_s: 3.0           # epoch = detected burn-out + margin [s]
+//     window: ballistic               # ballistic | all | first:SECONDS | START:END
+//     drag_model: ballistic_coefficient  # none | ballistic_coefficient | vehicle
+//     ballistic_coefficient_kgpm2: 12000 # m / (C_D S), required for ballistic_coefficient
+//     gravity_degree: 8               # zonal degree of the estimator's gravity (2..8)
+//     robust_loss_sigma: 3.0          # Huber threshold [sigma], 0 = none
+//     paper_polynomial_degree: 3      # the paper baseline's smoothing degree
+//     light_time: true                # model switches (default: as the scenario's
+//     aberration: true                #   line_of_sight section, i.e. the truth's)
+//
+// "vehicle" uses the scenario's vehicle (dry mass, reference area and C_D
+// table): the truth's own aerodynamics, an optimistic assumption for a real
+// target; "ballistic_coefficient" is what an observer would assume.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "core/config_reader.h"
+#include "estimate/observation.h"
+#include "estimate/trajectory_estimator.h"
+#include "sim/ballistic_propagator.h"
+#include "sim/scenario.h"
+
+namespace irtrack::estimate {
+
+struct EstimationConfig {
+  double burnout_margin_s = 3.0;
+  WindowOptions window;
+  enum class Drag { kNone, kBallisticCoefficient, kVehicle };
+  Drag drag = Drag::kNone;
+  double ballistic_coefficient_kgpm2 = 0.0;
+  int gravity_degree = 8;
+  std::optional<bool> light_time;
+  std::optional<bool> aberration;
+  EstimateOptions solver;
+  PaperMethodOptions paper;
+};
+
+// Parses `estimate:` (optional as a whole: defaults above, drag none).
+EstimationConfig ParseEstimationConfig(const ConfigReader& root);
+
+// The estimator's dynamics for a scenario and config.
+sim::BallisticModel MakeDynamics(const EstimationConfig& config, const sim::Scenario& scenario);
+sim::LosOptions MakeLosOptions(const EstimationConfig& config, const sim::Scenario& scenario);
+
+}  // namespace irtrack::estimate

@@ -1,0 +1,100 @@
+// SPDX-License-Identifier: MIT
+#include "estimate/estimation_run.h"
+
+#include <chrono>
+#include <limits>
+
+#include "core/error.h"
+
+namespace irtrack::estimate {
+
+std::string EstimationResult::Failure() const {
+  if (!estimate.summary.IsUsable()) return estimate.summary.failure;
+  if (!impact.valid) return "impact prediction failed: " + impact.failure;
+  return "";
+}
+
+std::optional<double> PredictDescentThrough(const sim::BallisticModel& model, double epoch_s,
+                                            const sim::Vector6<double>& state, double altitude_m,
+                                            double max_flight_s) {
+  auto height = [](const sim::Vector6<double>& x) {
+    return sim::EllipsoidHeightApprox(sim::Vector3<double>(x.head<3>()));
+  };
+  sim::Vector6<double> x = state;
+  double t = epoch_s;
+  constexpr double kStep = 1.0;
+  while (t - epoch_s < max_flight_s) {
+    const sim::Vector6<double> next = sim::PropagateTo(model, t, x, t + kStep);
+    const bool descending = next.head<3>().normalized().dot(next.tail<3>()) < 0.0;
+    if (descending && height(x) > altitude_m && height(next) <= altitude_m) {
+      double lo = 0.0, hi = kStep;
+      for (int i = 0; i < 40; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (height(sim::PropagateTo(model, t, x, t + mid)) > altitude_m ? lo : hi) = mid;
+      }
+      return t + 0.5 * (lo + hi);
+    }
+    if (height(next) <= 0.0) return std::nullopt;
+    x = next;
+    t += kStep;
+  }
+  return std::nullopt;
+}
+
+EstimationResult RunEstimation(const std::vector<Track>& tracks,
+                               const std::vector<sim::SatelliteCamera>& cameras,
+                               const BurnoutEstimate& burnout, const EstimationConfig& config,
+                               const sim::Scenario& scenario, const std::string& method) {
+  IRTRACK_CHECK(method == "subpixel" || method == "paper") << "method " << method;
+  const auto t0 = std::chrono::steady_clock::now();
+  EstimationResult result;
+  result.method = method;
+  result.burnout = burnout;
+  result.window = config.window.ToString();
+  result.model.cameras = cameras;
+  result.model.dynamics = MakeDynamics(config, scenario);
+  result.model.los = MakeLosOptions(config, scenario);
+  result.model.epoch_s = burnout.t_s + config.burnout_margin_s;
+  const double epoch = result.model.epoch_s;
+  constexpr double kForever = std::numeric_limits<double>::infinity();
+
+  auto fit = [&](const std::vector<Observation>& observations) {
+    return method == "paper" ? EstimatePaperMethod(observations, result.model, config.solver, config.paper)
+                             : EstimateTrajectory(observations, result.model, config.solver);
+  };
+
+  double begin = epoch, end = kForever;
+  switch (config.window.kind) {
+    case WindowOptions::Kind::kAll: break;
+    case WindowOptions::Kind::kFirst: end = burnout.t_s + config.window.end_after_burnout_s; break;
+    case WindowOptions::Kind::kRange:
+      begin = burnout.t_s + config.window.start_after_burnout_s;
+      end = burnout.t_s + config.window.end_after_burnout_s;
+      break;
+    case WindowOptions::Kind::kBallistic: {
+      const TrajectoryEstimate pilot =
+          fit(SelectObservations(tracks, cameras, epoch, epoch + kPilotSpanS));
+      if (!pilot.summary.IsUsable()) {
+        result.estimate = pilot;
+        result.estimate.summary.failure = "pilot fit for the ballistic window: " + pilot.summary.failure;
+        return result;
+      }
+      const std::optional<double> terminal = PredictDescentThrough(
+          result.model.dynamics, epoch, pilot.state, scenario.flight.terminal_altitude_m);
+      if (terminal) end = *terminal;
+      break;
+    }
+  }
+  const std::vector<Observation> observations = SelectObservations(tracks, cameras, begin, end);
+  result.window_begin_s = begin;
+  result.window_end_s = observations.empty() ? begin : std::min(end, observations.back().t_s);
+  result.estimate = fit(observations);
+  if (result.estimate.summary.IsUsable()) {
+    result.impact = PredictImpact(epoch, result.estimate.state, result.estimate.covariance,
+                                  result.model.dynamics);
+  }
+  result.run_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace irtrack::estimate

@@ -1,0 +1,130 @@
+// SPDX-License-Identifier: MIT
+#include "estimate/evaluation/report.h"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "core/units.h"
+
+namespace irtrack::estimate {
+
+Report MakeReport(const sim::TruthTrajectory& truth, const EstimationResult& result,
+                  const std::vector<Observation>& crlb_observations) {
+  Report r;
+  r.method = result.method;
+  r.window = result.window;
+  r.usable = result.IsUsable();
+  r.failure = result.Failure();
+  r.epoch_s = result.model.epoch_s;
+  r.burnout_error_s = result.burnout.t_s - truth.BurnoutTime();
+  r.num_observations = result.estimate.summary.num_observations;
+  r.rms_residual_px = result.estimate.summary.rms_residual_px;
+  r.rms_normalized = result.estimate.summary.rms_normalized;
+  r.estimate_time_s = result.run_time_s;
+  const sim::TrajectoryState true_state = truth.StateAt(result.model.epoch_s);
+  sim::Vector6<double> x_true;
+  x_true << true_state.position_ecef, true_state.velocity_ecef;
+  const sim::FlightEvent& impact = truth.Event("impact");
+  const sim::Geodetic true_impact = sim::GeodeticFromEcef(impact.state.position_ecef);
+  r.true_lat_deg = RadToDeg(true_impact.latitude_rad);
+  r.true_lon_deg = RadToDeg(true_impact.longitude_rad);
+
+  // The bound needs only the truth and the observations: it is reported
+  // even when the estimate failed.
+  if (!crlb_observations.empty()) {
+    const Eigen::Matrix<double, 6, 6> crlb = CramerRaoBound(crlb_observations, result.model, x_true);
+    r.crlb_position_sigma_m = std::sqrt(crlb.topLeftCorner<3, 3>().trace());
+    r.crlb_velocity_sigma_mps = std::sqrt(crlb.bottomRightCorner<3, 3>().trace());
+    const ImpactPrediction at_truth = PredictImpact(result.model.epoch_s, x_true, crlb, result.model.dynamics);
+    if (at_truth.valid) {
+      r.crlb_cep50_km = at_truth.ellipse.cep50_m / 1e3;
+      r.crlb_cep90_km = at_truth.ellipse.cep90_m / 1e3;
+    }
+  }
+  if (!r.usable) return r;
+
+  const sim::Vector6<double> e = result.estimate.state - x_true;
+  r.position_error_m = e.head<3>();
+  r.velocity_error_mps = e.tail<3>();
+  r.nees = e.dot(result.estimate.covariance.ldlt().solve(e));
+  const ImpactPrediction& p = result.impact;
+  r.predicted_lat_deg = RadToDeg(p.geodetic.latitude_rad);
+  r.predicted_lon_deg = RadToDeg(p.geodetic.longitude_rad);
+  r.impact_error_km = sim::GeodesicInverse(p.geodetic, true_impact).distance_m / 1e3;
+  r.impact_time_error_s = p.t_s - impact.state.t_s;
+  const Eigen::Vector2d offset = EastNorthOffset(p.geodetic, impact.state.position_ecef);
+  r.impact_mahalanobis2 = offset.dot(p.covariance_en.ldlt().solve(offset));
+  r.inside_90 = r.impact_mahalanobis2 <= ChiSquareQuantile(2.0, 0.9);
+  r.ellipse = p.ellipse;
+  return r;
+}
+
+namespace {
+
+std::string Cell(double value, int decimals) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, value);
+  return buffer;
+}
+
+}  // namespace
+
+std::string ReportTable(const std::vector<Report>& reports, bool with_paper_column) {
+  std::vector<std::string> header = {"quantity"};
+  for (const Report& r : reports) header.push_back("irtrack " + r.method);
+  if (with_paper_column) header.push_back("paper (published)");
+  std::vector<std::vector<std::string>> rows;
+  auto add = [&](const std::string& name, auto value_of, const std::string& paper) {
+    std::vector<std::string> row = {name};
+    for (const Report& r : reports) row.push_back(r.usable ? value_of(r) : "-");
+    if (with_paper_column) row.push_back(paper);
+    rows.push_back(row);
+  };
+  add("rms residual [px]", [](const Report& r) { return Cell(r.rms_residual_px, 3); },
+      Cell(PaperTable3::kCostPx, 3) + " (cost)");
+  add("impact error [km]", [](const Report& r) { return Cell(r.impact_error_km, 3); },
+      Cell(PaperTable3::kImpactErrorKm, 3));
+  add("x_e error [m]", [](const Report& r) { return Cell(r.position_error_m.x(), 1); }, Cell(PaperTable3::kXErrorM, 1));
+  add("y_e error [m]", [](const Report& r) { return Cell(r.position_error_m.y(), 1); }, Cell(PaperTable3::kYErrorM, 1));
+  add("z_e error [m]", [](const Report& r) { return Cell(r.position_error_m.z(), 1); }, "-");
+  add("vx_e error [m/s]", [](const Report& r) { return Cell(r.velocity_error_mps.x(), 3); },
+      Cell(PaperTable3::kVxErrorMps, 3));
+  add("vy_e error [m/s]", [](const Report& r) { return Cell(r.velocity_error_mps.y(), 3); },
+      Cell(PaperTable3::kVyErrorMps, 3));
+  add("vz_e error [m/s]", [](const Report& r) { return Cell(r.velocity_error_mps.z(), 3); },
+      Cell(PaperTable3::kThirdVelocityMps, 3) + " (unlabelled)");
+  add("impact time error [s]", [](const Report& r) { return Cell(r.impact_time_error_s, 2); }, "-");
+  add("CEP50 / CEP90 [km]",
+      [](const Report& r) { return Cell(r.ellipse.cep50_m / 1e3, 3) + " / " + Cell(r.ellipse.cep90_m / 1e3, 3); }, "-");
+  add("CRLB CEP50 [km]", [](const Report& r) { return Cell(r.crlb_cep50_km, 3); }, "-");
+  add("error / CRLB CEP50", [](const Report& r) {
+    return r.crlb_cep50_km > 0 ? Cell(r.impact_error_km / r.crlb_cep50_km, 2) : std::string("-"); }, "-");
+  add("state NEES (6 dof)", [](const Report& r) { return Cell(r.nees, 2); }, "-");
+  add("truth in 90% ellipse", [](const Report& r) { return std::string(r.inside_90 ? "yes" : "no"); }, "-");
+  add("observations", [](const Report& r) { return std::to_string(r.num_observations); }, "-");
+  add("burn-out error [s]", [](const Report& r) { return Cell(r.burnout_error_s, 3); }, "-");
+  add("estimate time [s]", [](const Report& r) { return Cell(r.estimate_time_s, 3); }, "-");
+
+  std::vector<size_t> width(header.size(), 0);
+  for (size_t i = 0; i < header.size(); ++i) width[i] = header[i].size();
+  for (const auto& row : rows) {
+    for (size_t i = 0; i < row.size(); ++i) width[i] = std::max(width[i], row[i].size());
+  }
+  std::ostringstream out;
+  auto line = [&](const std::vector<std::string>& cells) {
+    for (size_t i = 0; i < cells.size(); ++i) {
+      out << (i == 0 ? "" : "  ") << cells[i] << std::string(width[i] - cells[i].size(), ' ');
+    }
+    out << "\n";
+  };
+  line(header);
+  for (const auto& row : rows) line(row);
+  for (const Report& r : reports) {
+    if (!r.usable) out << "irtrack " << r.method << " FAILED: " << r.failure << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace irtrack::estimate

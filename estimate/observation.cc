@@ -1,0 +1,98 @@
+// SPDX-License-Identifier: MIT
+#include "estimate/observation.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+
+#include "core/config_reader.h"
+#include "core/error.h"
+
+namespace irtrack::estimate {
+
+namespace {
+
+bool ParseDouble(const std::string& s, double* out) {
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), *out);
+  return ec == std::errc() && end == s.data() + s.size() && std::isfinite(*out);
+}
+
+}  // namespace
+
+WindowOptions WindowOptions::Parse(const std::string& text, const std::string& what) {
+  WindowOptions w;
+  const std::string expected =
+      ": expected 'ballistic', 'all', 'first:SECONDS' or 'START:END' (seconds after burn-out), got '" +
+      text + "'";
+  if (text == "ballistic") return w;
+  if (text == "all") {
+    w.kind = Kind::kAll;
+    return w;
+  }
+  const size_t colon = text.find(':');
+  if (colon == std::string::npos) throw ConfigError(what + expected);
+  const std::string a = text.substr(0, colon), b = text.substr(colon + 1);
+  double x = 0.0, y = 0.0;
+  if (a == "first") {
+    if (!ParseDouble(b, &y) || !(y > 0.0)) throw ConfigError(what + expected);
+    w.kind = Kind::kFirst;
+    w.end_after_burnout_s = y;
+    return w;
+  }
+  if (!ParseDouble(a, &x) || !ParseDouble(b, &y) || !(y > x) || x < 0.0) {
+    throw ConfigError(what + expected);
+  }
+  w.kind = Kind::kRange;
+  w.start_after_burnout_s = x;
+  w.end_after_burnout_s = y;
+  return w;
+}
+
+std::string WindowOptions::ToString() const {
+  switch (kind) {
+    case Kind::kBallistic: return "ballistic";
+    case Kind::kAll: return "all";
+    case Kind::kFirst: return "first:" + FormatNumber(end_after_burnout_s);
+    case Kind::kRange: return FormatNumber(start_after_burnout_s) + ":" + FormatNumber(end_after_burnout_s);
+  }
+  return "?";
+}
+
+std::vector<Observation> SelectObservations(const std::vector<Track>& tracks,
+                                            const std::vector<sim::SatelliteCamera>& cameras,
+                                            double t_begin_s, double t_end_s) {
+  std::vector<Observation> out;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    const Track* best = nullptr;
+    for (const Track& track : tracks) {
+      if (track.camera_id != cameras[c].id) continue;
+      if (best == nullptr || track.detections.size() > best->detections.size()) best = &track;
+    }
+    if (best == nullptr) continue;
+    for (const Detection& d : best->detections) {
+      if (d.t_s < t_begin_s || d.t_s > t_end_s) continue;
+      Observation o;
+      o.camera_index = static_cast<int>(c);
+      o.t_s = d.t_s;
+      o.pixel = d.pixel;
+      o.covariance = d.pixel_covariance;
+      out.push_back(o);
+    }
+  }
+  for (const Track& track : tracks) {
+    const bool known = std::any_of(cameras.begin(), cameras.end(),
+                                   [&](const sim::SatelliteCamera& cam) { return cam.id == track.camera_id; });
+    if (!known) throw InputError("track of unknown camera '" + track.camera_id + "'");
+  }
+  std::stable_sort(out.begin(), out.end(),
+                   [](const Observation& a, const Observation& b) { return a.t_s < b.t_s; });
+  return out;
+}
+
+std::vector<int> CountPerCamera(const std::vector<Observation>& observations, size_t num_cameras) {
+  std::vector<int> counts(num_cameras, 0);
+  for (const Observation& o : observations) ++counts[static_cast<size_t>(o.camera_index)];
+  return counts;
+}
+
+}  // namespace irtrack::estimate

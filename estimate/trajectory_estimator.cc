@@ -1,0 +1,299 @@
+// SPDX-License-Identifier: MIT
+#include "estimate/trajectory_estimator.h"
+
+#include <Eigen/Dense>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace irtrack::estimate {
+
+namespace {
+
+struct FitResult {
+  sim::Vector6<double> state;
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  EstimateSummary summary;
+  std::vector<Eigen::Vector2d> residuals_px;
+};
+
+std::vector<double> Times(const std::vector<Observation>& observations) {
+  std::vector<double> times;
+  times.reserve(observations.size());
+  for (const Observation& o : observations) times.push_back(o.t_s);
+  return times;
+}
+
+// Checks what makes a fit meaningless before running it; empty if fine.
+std::string Precheck(const std::vector<Observation>& observations, const ProblemModel& model,
+                     const EstimateOptions& options) {
+  const std::vector<int> counts = CountPerCamera(observations, model.cameras.size());
+  int seeing = 0;
+  std::string blind;
+  for (size_t c = 0; c < counts.size(); ++c) {
+    if (counts[c] >= options.min_observations_per_camera) {
+      ++seeing;
+    } else {
+      blind += (blind.empty() ? "" : ", ") + model.cameras[c].id + " (" + std::to_string(counts[c]) + ")";
+    }
+  }
+  if (seeing < 2) {
+    return "too few observations: need at least " + std::to_string(options.min_observations_per_camera) +
+           " in each of two cameras; cameras short of that: " + (blind.empty() ? "none" : blind);
+  }
+  return "";
+}
+
+FitResult RunFit(const std::vector<Observation>& observations, const ProblemModel& model,
+                 const EstimateOptions& options, const sim::Vector6<double>& start, bool robust) {
+  const auto t0 = std::chrono::steady_clock::now();
+  FitResult out;
+  StateParameterization parameterization;
+  parameterization.reference = start;
+  double p[6] = {0, 0, 0, 0, 0, 0};
+  TrajectoryCache cache(&model, &parameterization, Times(observations), p);
+  ceres::Problem::Options problem_options;
+  problem_options.evaluation_callback = &cache;
+  ceres::Problem problem(problem_options);
+  for (size_t i = 0; i < observations.size(); ++i) {
+    ceres::LossFunction* loss =
+        robust && options.robust_loss_sigma > 0.0 ? new ceres::HuberLoss(options.robust_loss_sigma) : nullptr;
+    problem.AddResidualBlock(new PixelResidual(&model, &cache, i, observations[i]), loss, p);
+  }
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.function_tolerance = options.function_tolerance;
+  solver_options.gradient_tolerance = options.gradient_tolerance;
+  solver_options.parameter_tolerance = options.parameter_tolerance;
+  solver_options.num_threads = options.num_threads;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+
+  EstimateSummary& s = out.summary;
+  s.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  s.initial_cost = summary.initial_cost;
+  s.final_cost = summary.final_cost;
+  s.message = summary.message;
+  s.num_observations = static_cast<int>(observations.size());
+  s.observations_per_camera = CountPerCamera(observations, model.cameras.size());
+  s.converged = summary.termination_type == ceres::CONVERGENCE;
+  out.state = parameterization.State(p);
+  if (!summary.IsSolutionUsable()) {
+    s.failure = "solver failed: " + summary.message;
+    return out;
+  }
+  if (!s.converged) {
+    s.failure = "no convergence after " + std::to_string(s.iterations) + " iterations: " + summary.message;
+  }
+
+  // Residuals at the solution.
+  cache.PrepareForEvaluation(false, true);
+  double sum_px = 0.0, sum_w = 0.0;
+  out.residuals_px.resize(observations.size());
+  for (size_t i = 0; i < observations.size(); ++i) {
+    const Observation& o = observations[i];
+    double pixel[2];
+    if (!PredictPixel(model.cameras[static_cast<size_t>(o.camera_index)], o.t_s, cache.state(i),
+                      model.dynamics, model.los, pixel)) {
+      s.failure = "the fitted target is behind camera " + model.cameras[static_cast<size_t>(o.camera_index)].id;
+      return out;
+    }
+    const Eigen::Vector2d r = Eigen::Vector2d(pixel[0], pixel[1]) - o.pixel;
+    out.residuals_px[i] = r;
+    sum_px += r.squaredNorm();
+    sum_w += (SqrtInformation(o.covariance) * r).squaredNorm();
+  }
+  const double n_axes = 2.0 * static_cast<double>(observations.size());
+  s.rms_residual_px = std::sqrt(sum_px / n_axes);
+  s.rms_normalized = std::sqrt(sum_w / n_axes);
+
+  // Geometry: condition of the Fisher information in the scaled parameters.
+  const Eigen::MatrixXd j = WhitenedJacobian(observations, model, out.state, parameterization);
+  const Eigen::Matrix<double, 6, 6> fisher = j.transpose() * j;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(fisher);
+  const double max_ev = eig.eigenvalues().maxCoeff(), min_ev = eig.eigenvalues().minCoeff();
+  s.reciprocal_condition = max_ev > 0.0 ? std::max(min_ev, 0.0) / max_ev : 0.0;
+  if (!(s.reciprocal_condition > options.min_reciprocal_condition)) {
+    s.failure = "degenerate geometry: the Fisher information is singular (reciprocal condition " +
+                std::to_string(s.reciprocal_condition) + "); the cameras cannot fix the state";
+    return out;
+  }
+
+  // Covariance of the scaled parameters from Ceres, mapped to [m, m/s].
+  cache.PrepareForEvaluation(true, true);
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.null_space_rank = -1;
+  covariance_options.min_reciprocal_condition_number = options.min_reciprocal_condition;
+  covariance_options.num_threads = 1;
+  ceres::Covariance covariance(covariance_options);
+  std::vector<std::pair<const double*, const double*>> blocks = {{p, p}};
+  double cov_p[36];
+  if (!covariance.Compute(blocks, &problem) || !covariance.GetCovarianceBlock(p, p, cov_p)) {
+    s.failure = "covariance could not be computed (degenerate geometry)";
+    return out;
+  }
+  const Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> cp(cov_p);
+  const Eigen::Matrix<double, 6, 6> scale = parameterization.scale.asDiagonal();
+  out.covariance = scale * cp * scale;
+  s.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+TrajectoryEstimate MakeEstimate(const std::string& method, const ProblemModel& model,
+                                const std::vector<Observation>& observations, FitResult fit) {
+  TrajectoryEstimate e;
+  e.method = method;
+  e.epoch_s = model.epoch_s;
+  e.state = fit.state;
+  e.covariance = fit.covariance;
+  e.summary = std::move(fit.summary);
+  e.observations = observations;
+  e.residuals_px = std::move(fit.residuals_px);
+  return e;
+}
+
+}  // namespace
+
+void EstimateOptions::Validate() const {
+  IRTRACK_CHECK(max_iterations > 0) << "max_iterations " << max_iterations;
+  IRTRACK_CHECK(min_observations_per_camera >= 2) << "min_observations_per_camera";
+  IRTRACK_CHECK(initial.sample_step_s > 0.0) << "initial.sample_step_s";
+}
+
+std::string EstimateSummary::BriefReport() const {
+  std::ostringstream out;
+  out << (IsUsable() ? "usable" : "FAILED: " + failure) << "; " << num_observations << " observations, "
+      << iterations << " iterations, cost " << initial_cost << " -> " << final_cost << ", rms "
+      << rms_residual_px << " px (" << rms_normalized << " sigma), rcond " << reciprocal_condition;
+  return out.str();
+}
+
+Eigen::MatrixXd WhitenedJacobian(const std::vector<Observation>& observations, const ProblemModel& model,
+                                 const sim::Vector6<double>& state,
+                                 const StateParameterization& parameterization_in) {
+  StateParameterization parameterization = parameterization_in;
+  const sim::Vector6<double> p_state = parameterization.Parameters(state);
+  double p[6];
+  for (int i = 0; i < 6; ++i) p[i] = p_state[i];
+  TrajectoryCache cache(&model, &parameterization, Times(observations), p);
+  cache.PrepareForEvaluation(true, true);
+  Eigen::MatrixXd j(2 * static_cast<Eigen::Index>(observations.size()), 6);
+  for (size_t i = 0; i < observations.size(); ++i) {
+    PixelResidual residual(&model, &cache, i, observations[i]);
+    double r[2];
+    double jac[12];
+    double* jacobians[1] = {jac};
+    const double* parameters[1] = {p};
+    if (!residual.Evaluate(parameters, r, jacobians)) {
+      throw RuntimeFailure("target behind the camera while evaluating the Jacobian");
+    }
+    j.middleRows(2 * static_cast<Eigen::Index>(i), 2) =
+        Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>(jac);
+  }
+  return j;
+}
+
+Eigen::Matrix<double, 6, 6> CramerRaoBound(const std::vector<Observation>& observations,
+                                           const ProblemModel& model, const sim::Vector6<double>& state) {
+  StateParameterization parameterization;
+  parameterization.reference = state;
+  const Eigen::MatrixXd j = WhitenedJacobian(observations, model, state, parameterization);
+  const Eigen::Matrix<double, 6, 6> fisher = j.transpose() * j;
+  const Eigen::Matrix<double, 6, 6> scale = parameterization.scale.asDiagonal();
+  return scale * fisher.completeOrthogonalDecomposition().pseudoInverse() * scale;
+}
+
+TrajectoryEstimate EstimateTrajectory(const std::vector<Observation>& observations, const ProblemModel& model,
+                                      const EstimateOptions& options, const sim::Vector6<double>* initial) {
+  options.Validate();
+  TrajectoryEstimate failed;
+  failed.method = "subpixel";
+  failed.epoch_s = model.epoch_s;
+  failed.observations = observations;
+  failed.summary.num_observations = static_cast<int>(observations.size());
+  failed.summary.observations_per_camera = CountPerCamera(observations, model.cameras.size());
+  if (std::string why = Precheck(observations, model, options); !why.empty()) {
+    failed.summary.failure = why;
+    return failed;
+  }
+  sim::Vector6<double> start;
+  if (initial != nullptr) {
+    start = *initial;
+  } else {
+    try {
+      start = InitialState(observations, model, options.initial);
+    } catch (const RuntimeFailure& e) {
+      failed.summary.failure = e.what();
+      return failed;
+    }
+  }
+  return MakeEstimate("subpixel", model, observations, RunFit(observations, model, options, start, true));
+}
+
+TrajectoryEstimate EstimatePaperMethod(const std::vector<Observation>& observations, const ProblemModel& model,
+                                       const EstimateOptions& options, const PaperMethodOptions& paper) {
+  options.Validate();
+  IRTRACK_CHECK(paper.polynomial_degree >= 1 && paper.polynomial_degree <= 12) << "polynomial degree";
+  // Integer pixels, smoothed per camera and axis by a polynomial in time.
+  std::vector<Observation> smoothed = observations;
+  for (size_t c = 0; c < model.cameras.size(); ++c) {
+    std::vector<size_t> idx;
+    for (size_t i = 0; i < observations.size(); ++i) {
+      if (observations[i].camera_index == static_cast<int>(c)) idx.push_back(i);
+    }
+    const int terms = paper.polynomial_degree + 1;
+    if (static_cast<int>(idx.size()) <= terms) continue;
+    const double t_lo = observations[idx.front()].t_s, t_hi = observations[idx.back()].t_s;
+    const double mid = 0.5 * (t_lo + t_hi), half = std::max(0.5 * (t_hi - t_lo), 1e-9);
+    Eigen::MatrixXd a(static_cast<Eigen::Index>(idx.size()), terms);
+    Eigen::MatrixXd b(static_cast<Eigen::Index>(idx.size()), 2);
+    for (size_t k = 0; k < idx.size(); ++k) {
+      const double tau = (observations[idx[k]].t_s - mid) / half;
+      // Legendre polynomials keep the fit well conditioned at high degree.
+      double p_prev = 1.0, p = tau;
+      a(static_cast<Eigen::Index>(k), 0) = 1.0;
+      if (terms > 1) a(static_cast<Eigen::Index>(k), 1) = tau;
+      for (int n = 1; n + 1 < terms; ++n) {
+        const double next = ((2 * n + 1) * tau * p - n * p_prev) / (n + 1);
+        p_prev = p;
+        p = next;
+        a(static_cast<Eigen::Index>(k), n + 1) = p;
+      }
+      b(static_cast<Eigen::Index>(k), 0) = std::round(observations[idx[k]].pixel.x());
+      b(static_cast<Eigen::Index>(k), 1) = std::round(observations[idx[k]].pixel.y());
+    }
+    const Eigen::MatrixXd coefficients = a.colPivHouseholderQr().solve(b);
+    const Eigen::MatrixXd fitted = a * coefficients;
+    for (size_t k = 0; k < idx.size(); ++k) {
+      smoothed[idx[k]].pixel = fitted.row(static_cast<Eigen::Index>(k)).transpose();
+      smoothed[idx[k]].covariance = Eigen::Matrix2d::Identity();  // unweighted
+    }
+  }
+  TrajectoryEstimate failed;
+  failed.method = "paper";
+  failed.epoch_s = model.epoch_s;
+  failed.observations = smoothed;
+  if (std::string why = Precheck(smoothed, model, options); !why.empty()) {
+    failed.summary.failure = why;
+    return failed;
+  }
+  sim::Vector6<double> start;
+  try {
+    start = InitialState(smoothed, model, options.initial);
+  } catch (const RuntimeFailure& e) {
+    failed.summary.failure = e.what();
+    return failed;
+  }
+  FitResult fit = RunFit(smoothed, model, options, start, false);
+  // Unweighted fit: scale the covariance by the residual variance.
+  const double dof = std::max(1.0, 2.0 * static_cast<double>(smoothed.size()) - 6.0);
+  fit.covariance *= 2.0 * fit.summary.final_cost / dof;
+  return MakeEstimate("paper", model, smoothed, std::move(fit));
+}
+
+}  // namespace irtrack::estimate

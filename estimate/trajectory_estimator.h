@@ -1,0 +1,98 @@
+// SPDX-License-Identifier: MIT
+// Batch estimation of the ballistic state at the epoch from the detections
+// of two (or more) cameras: Ceres Levenberg-Marquardt on the whitened pixel
+// residuals of the apparent projection (estimate/cost_functions.h), with a
+// Huber loss in sigma units for stray detections, started from the
+// triangulation of estimate/initial_guess.h, and the state covariance from
+// ceres::Covariance (dense SVD, so a near-singular geometry, such as the
+// poorly observed depth of a 4 deg baseline, is reported through its
+// condition number instead of failing).
+//
+// The paper's baseline (EstimatePaperMethod): the same model and solver, fed
+// with the detections rounded to integer pixels and smoothed per image axis
+// by a least-squares polynomial in time, unweighted (1 px^2 per axis); its
+// covariance is sigma^2 (J^T J)^-1 with sigma^2 from the residuals, which
+// ignores the correlation the smoothing introduces (it is optimistic).
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "estimate/cost_functions.h"
+#include "estimate/initial_guess.h"
+#include "estimate/observation.h"
+
+namespace irtrack::estimate {
+
+struct EstimateOptions {
+  double robust_loss_sigma = 3.0;   // Huber threshold [sigma]; <= 0: plain least squares
+  int max_iterations = 100;
+  double function_tolerance = 1e-14;
+  double gradient_tolerance = 1e-14;
+  double parameter_tolerance = 1e-12;
+  int min_observations_per_camera = 10;
+  double min_reciprocal_condition = 1e-14;  // below: degenerate geometry
+  int num_threads = 1;
+  InitialGuessOptions initial;
+
+  void Validate() const;
+};
+
+struct EstimateSummary {
+  bool converged = false;
+  int iterations = 0;
+  int num_observations = 0;
+  std::vector<int> observations_per_camera;
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  double rms_residual_px = 0.0;     // per image axis, sqrt(sum(du^2 + dv^2) / 2N)
+  double rms_normalized = 0.0;      // whitened residuals, per axis (1 if the sigmas are honest)
+  double reciprocal_condition = 0.0;  // of the Fisher information (scaled parameters)
+  double solve_time_s = 0.0;
+  std::string message;              // Ceres' termination message
+  std::string failure;              // empty when usable
+
+  bool IsUsable() const { return failure.empty(); }
+  std::string BriefReport() const;
+};
+
+struct TrajectoryEstimate {
+  std::string method;  // "subpixel" or "paper"
+  double epoch_s = 0.0;
+  sim::Vector6<double> state = sim::Vector6<double>::Zero();           // ECEF [m, m/s]
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  EstimateSummary summary;
+  std::vector<Observation> observations;  // as fitted (the paper method: smoothed pixels)
+  std::vector<Eigen::Vector2d> residuals_px;  // predicted - observed, per observation
+};
+
+// Fits the state at model.epoch_s. Never throws for a numerical outcome:
+// too few observations, one camera blind, no convergence or a degenerate
+// geometry are a summary with `failure` set. `initial` overrides the
+// triangulation start (tests).
+TrajectoryEstimate EstimateTrajectory(const std::vector<Observation>& observations,
+                                      const ProblemModel& model, const EstimateOptions& options,
+                                      const sim::Vector6<double>* initial = nullptr);
+
+struct PaperMethodOptions {
+  int polynomial_degree = 3;  // of u(t) and v(t) per camera
+};
+
+TrajectoryEstimate EstimatePaperMethod(const std::vector<Observation>& observations,
+                                       const ProblemModel& model, const EstimateOptions& options,
+                                       const PaperMethodOptions& paper);
+
+// The whitened Jacobian (2N x 6, scaled parameters) of the observations at a
+// given epoch state; used for the covariance and for the Cramer-Rao bound.
+Eigen::MatrixXd WhitenedJacobian(const std::vector<Observation>& observations,
+                                 const ProblemModel& model, const sim::Vector6<double>& state,
+                                 const StateParameterization& parameterization);
+
+// The Cramer-Rao bound of the epoch state [m, m/s]^2: the inverse Fisher
+// information of the same residuals at `state` (the truth, in evaluation).
+Eigen::Matrix<double, 6, 6> CramerRaoBound(const std::vector<Observation>& observations,
+                                           const ProblemModel& model,
+                                           const sim::Vector6<double>& state);
+
+}  // namespace irtrack::estimate

@@ -1,0 +1,67 @@
+// SPDX-License-Identifier: MIT
+// A shared, lazily built reference world for the estimator tests: the
+// paper.yaml truth and cameras, and synthetic detections (the apparent
+// projection of the truth, optionally with Gaussian noise of a given sigma).
+#pragma once
+
+#include <random>
+#include <vector>
+
+#include "apps/scenario_file.h"
+#include "core/detection.h"
+#include "estimate/estimation_config.h"
+#include "estimate/observation.h"
+#include "sim/scenario.h"
+#include "tests/testutil/testutil.h"
+
+namespace irtrack::testutil {
+
+struct ReferenceWorld {
+  apps::ScenarioFile file;
+  sim::TruthTrajectory truth;
+  std::vector<sim::SatelliteCamera> cameras;
+};
+
+inline const ReferenceWorld& PaperWorld() {
+  static const ReferenceWorld* world = [] {
+    auto* w = new ReferenceWorld;
+    w->file = apps::LoadScenarioFile(DataPath("scenarios/paper.yaml"));
+    w->truth = sim::SimulateScenario(w->file.sim);
+    w->cameras = sim::BuildCameras(w->file.sim, w->truth);
+    return w;
+  }();
+  return *world;
+}
+
+// One track per camera of the truth's apparent positions in [t0, t1], with
+// N(0, sigma^2) noise per axis from `rng` (sigma 0: perfect).
+inline std::vector<Track> SyntheticTracks(const ReferenceWorld& world, double t0, double t1,
+                                          double sigma_px, std::mt19937_64* rng) {
+  std::vector<Track> tracks;
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (const sim::SatelliteCamera& camera : world.cameras) {
+    Track track;
+    track.track_id = 1;
+    track.camera_id = camera.id;
+    for (long long k = 0; k < camera.num_frames; ++k) {
+      const double t = camera.FrameTime(k);
+      if (t < t0 || t > t1) continue;
+      const sim::TrackPoint p = sim::ApparentTrackPoint(camera, world.truth, k, world.file.sim.line_of_sight,
+                                                        world.file.sim.earth_margin_m);
+      if (!p.visible) continue;
+      Detection d;
+      d.camera_id = camera.id;
+      d.frame_index = k;
+      d.t_s = t;
+      d.pixel = p.pixel;
+      if (sigma_px > 0.0) d.pixel += sigma_px * Eigen::Vector2d(noise(*rng), noise(*rng));
+      const double s2 = sigma_px > 0.0 ? sigma_px * sigma_px : 0.01;
+      d.pixel_covariance = s2 * Eigen::Matrix2d::Identity();
+      track.detections.push_back(d);
+    }
+    tracks.push_back(std::move(track));
+  }
+  return tracks;
+}
+
+}  // namespace irtrack::testutil
