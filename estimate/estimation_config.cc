@@ -20,9 +20,13 @@ EstimationConfig ParseEstimationConfig(const ConfigReader& root) {
   if (drag == "ballistic_coefficient") {
     c.drag = EstimationConfig::Drag::kBallisticCoefficient;
     c.ballistic_coefficient_kgpm2 = r->Number("ballistic_coefficient_kgpm2", 1.0, 1e7);
-  } else if (drag == "vehicle") {
-    c.drag = EstimationConfig::Drag::kVehicle;
+  } else {
+    // Allowed (and ignored) with the other models, so switching models
+    // does not mean deleting the key.
+    c.ballistic_coefficient_kgpm2 = r->NumberOr("ballistic_coefficient_kgpm2", 0.0, 0.0, 1e7);
+    if (drag == "vehicle") c.drag = EstimationConfig::Drag::kVehicle;
   }
+  c.solver.drag_log_sigma = r->NumberOr("ballistic_coefficient_log_sigma", 0.0, 0.0, 5.0);
   c.gravity_degree = static_cast<int>(r->IntegerOr("gravity_degree", 8, 2, 8));
   c.solver.robust_loss_sigma = r->NumberOr("robust_loss_sigma", 3.0, 0.0, 100.0);
   c.paper.polynomial_degree = static_cast<int>(r->IntegerOr("paper_polynomial_degree", 3, 1, 12));

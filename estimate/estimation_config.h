@@ -7,6 +7,8 @@
 //     window: ballistic               # ballistic | all | first:SECONDS | START:END
 //     drag_model: ballistic_coefficient  # none | ballistic_coefficient | vehicle
 //     ballistic_coefficient_kgpm2: 12000 # m / (C_D S), required for ballistic_coefficient
+//     ballistic_coefficient_log_sigma: 0.3  # > 0: estimate ln(beta) with this prior
+//                                     #   1-sigma (0: beta taken as exact)
 //     gravity_degree: 8               # zonal degree of the estimator's gravity (2..8)
 //     robust_loss_sigma: 3.0          # Huber threshold [sigma], 0 = none
 //     paper_polynomial_degree: 3      # the paper baseline's smoothing degree

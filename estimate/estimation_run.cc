@@ -55,6 +55,7 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
   result.model.dynamics = MakeDynamics(config, scenario);
   result.model.los = MakeLosOptions(config, scenario);
   result.model.epoch_s = burnout.t_s + config.burnout_margin_s;
+  result.drag_log_sigma = config.solver.drag_log_sigma;
   const double epoch = result.model.epoch_s;
   constexpr double kForever = std::numeric_limits<double>::infinity();
 
@@ -90,8 +91,8 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
   result.window_end_s = observations.empty() ? begin : std::min(end, observations.back().t_s);
   result.estimate = fit(observations);
   if (result.estimate.summary.IsUsable()) {
-    result.impact = PredictImpact(epoch, result.estimate.state, result.estimate.covariance,
-                                  result.model.dynamics);
+    result.impact = PredictImpact(epoch, result.estimate.state, result.estimate.log_drag_factor,
+                                  result.estimate.full_covariance, result.model.dynamics);
   }
   result.run_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;

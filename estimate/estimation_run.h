@@ -31,6 +31,7 @@ struct EstimationResult {
   std::string window;
   BurnoutEstimate burnout;
   ProblemModel model;
+  double drag_log_sigma = 0.0;  // prior sigma of ln(drag factor); 0: drag taken as exact
   TrajectoryEstimate estimate;
   ImpactPrediction impact;
   double run_time_s = 0.0;  // tracks -> estimate + impact

@@ -69,9 +69,10 @@ Eigen::Vector2d EastNorthOffset(const sim::Geodetic& origin, const Eigen::Vector
   return d.head<2>();
 }
 
-ImpactPrediction PredictImpact(double epoch_s, const sim::Vector6<double>& state,
-                               const Eigen::Matrix<double, 6, 6>& covariance,
+ImpactPrediction PredictImpact(double epoch_s, const sim::Vector6<double>& state, double log_drag_factor,
+                               const Eigen::Matrix<double, 7, 7>& covariance,
                                const sim::BallisticModel& model, double max_flight_s) {
+  const double drag_factor = std::exp(log_drag_factor);
   ImpactPrediction out;
   if (Height(state) <= 0.0) {
     out.failure = "the epoch state is below the ground";
@@ -83,7 +84,7 @@ ImpactPrediction PredictImpact(double epoch_s, const sim::Vector6<double>& state
   double step = 0.0;
   while (true) {
     step = sim::StepLimit(model, x);
-    const sim::Vector6<double> next = sim::Rk4Step(model, x, step);
+    const sim::Vector6<double> next = sim::Rk4Step(model, x, step, drag_factor);
     if (Height(next) <= 0.0) break;
     x = next;
     t += step;
@@ -96,16 +97,17 @@ ImpactPrediction PredictImpact(double epoch_s, const sim::Vector6<double>& state
   double lo = 0.0, hi = step;
   for (int i = 0; i < 60 && hi - lo > 1e-7; ++i) {
     const double mid = 0.5 * (lo + hi);
-    (Height(sim::Rk4Step(model, x, mid)) > 0.0 ? lo : hi) = mid;
+    (Height(sim::Rk4Step(model, x, mid, drag_factor)) > 0.0 ? lo : hi) = mid;
   }
   out.t_s = t + 0.5 * (lo + hi);
 
   // Sensitivities by autodiff of the same propagation.
-  using Jet = ceres::Jet<double, 6>;
+  using Jet = ceres::Jet<double, 7>;
   sim::Vector6<Jet> xj;
   for (int i = 0; i < 6; ++i) xj[i] = Jet(state[i], i);
-  const sim::Vector6<Jet> at = sim::PropagateTo(model, epoch_s, xj, out.t_s);
-  Eigen::Matrix<double, 3, 6> j_r;
+  const Jet drag_jet = exp(Jet(log_drag_factor, 6));
+  const sim::Vector6<Jet> at = sim::PropagateTo(model, epoch_s, xj, out.t_s, drag_jet);
+  Eigen::Matrix<double, 3, 7> j_r;
   for (int i = 0; i < 3; ++i) {
     out.position_ecef[i] = at[i].a;
     out.velocity_ecef[i] = at[3 + i].a;

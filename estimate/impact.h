@@ -38,17 +38,20 @@ struct ImpactPrediction {
   Eigen::Vector3d position_ecef = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity_ecef = Eigen::Vector3d::Zero();
   sim::Geodetic geodetic;
-  Eigen::Matrix<double, 2, 6> ground_jacobian = Eigen::Matrix<double, 2, 6>::Zero();  // d(e, n)/d x0
-  Eigen::Matrix<double, 1, 6> time_jacobian = Eigen::Matrix<double, 1, 6>::Zero();
+  // d(east, north) / d(x0, q) and d t_impact / d(x0, q).
+  Eigen::Matrix<double, 2, 7> ground_jacobian = Eigen::Matrix<double, 2, 7>::Zero();
+  Eigen::Matrix<double, 1, 7> time_jacobian = Eigen::Matrix<double, 1, 7>::Zero();
   Eigen::Matrix2d covariance_en = Eigen::Matrix2d::Zero();  // [m^2] east, north
   double sigma_t_s = 0.0;
   GroundEllipse ellipse;
 };
 
-// `model` should carry the terminal-phase drag. Fails (valid = false) if the
-// target does not come down within max_flight_s of the epoch.
-ImpactPrediction PredictImpact(double epoch_s, const sim::Vector6<double>& state,
-                               const Eigen::Matrix<double, 6, 6>& covariance,
+// `model` should carry the terminal-phase drag, scaled by exp(q)
+// (`log_drag_factor`); `covariance` is that of (state, q), 7x7 (q's row and
+// column zero if q is known). Fails (valid = false) if the target does not
+// come down within max_flight_s of the epoch.
+ImpactPrediction PredictImpact(double epoch_s, const sim::Vector6<double>& state, double log_drag_factor,
+                               const Eigen::Matrix<double, 7, 7>& covariance,
                                const sim::BallisticModel& model, double max_flight_s = 7200.0);
 
 GroundEllipse EllipseFromCovariance(const Eigen::Matrix2d& covariance_en);

@@ -33,7 +33,7 @@ std::optional<Observation> Interpolate(const std::vector<const Observation*>& tr
 }
 
 // Point residual against the trajectory cache: L^-1 (x(t) - X).
-class PointResidual : public ceres::SizedCostFunction<3, 6> {
+class PointResidual : public ceres::SizedCostFunction<3, 6, 1> {
  public:
   PointResidual(const TrajectoryCache* cache, size_t index, const TriangulatedPoint& point)
       : cache_(cache), index_(index), point_(point) {
@@ -41,13 +41,17 @@ class PointResidual : public ceres::SizedCostFunction<3, 6> {
     whitening_ = Eigen::Matrix3d(llt.matrixL()).inverse();
   }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    IRTRACK_CHECK(cache_->IsAt(parameters[0])) << "trajectory cache is not at the evaluation point";
+    IRTRACK_CHECK(cache_->IsAt(parameters[0], parameters[1])) << "trajectory cache is not at the evaluation point";
     const sim::Vector6<double>& x = cache_->state(index_);
     Eigen::Map<Eigen::Vector3d> r(residuals);
     r = whitening_ * (x.head<3>() - point_.position_ecef);
     if (jacobians != nullptr && jacobians[0] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 3, 6, Eigen::RowMajor>> jacobian(jacobians[0]);
-      jacobian = whitening_ * cache_->sensitivity(index_).topRows<3>();
+      jacobian = whitening_ * cache_->sensitivity(index_).topLeftCorner<3, 6>();
+    }
+    if (jacobians != nullptr && jacobians[1] != nullptr) {
+      Eigen::Map<Eigen::Vector3d> jacobian(jacobians[1]);
+      jacobian = whitening_ * cache_->sensitivity(index_).block<3, 1>(0, 6);
     }
     return true;
   }
@@ -152,15 +156,17 @@ sim::Vector6<double> InitialState(const std::vector<Observation>& observations,
   StateParameterization parameterization;
   parameterization.reference = x0;
   double p[6] = {0, 0, 0, 0, 0, 0};
+  double q = 0.0;  // the drag model is taken as it is here
   std::vector<double> times;
   for (const TriangulatedPoint& pt : points) times.push_back(pt.t_s);
-  TrajectoryCache cache(&model, &parameterization, times, p);
+  TrajectoryCache cache(&model, &parameterization, times, p, &q);
   ceres::Problem::Options problem_options;
   problem_options.evaluation_callback = &cache;
   ceres::Problem problem(problem_options);
   for (size_t i = 0; i < points.size(); ++i) {
-    problem.AddResidualBlock(new PointResidual(&cache, i, points[i]), new ceres::HuberLoss(3.0), p);
+    problem.AddResidualBlock(new PointResidual(&cache, i, points[i]), new ceres::HuberLoss(3.0), p, &q);
   }
+  problem.SetParameterBlockConstant(&q);
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_QR;
   solver_options.max_num_iterations = options.max_iterations;

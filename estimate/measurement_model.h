@@ -25,10 +25,10 @@ namespace irtrack::estimate {
 template <typename T>
 bool PredictPixel(const sim::SatelliteCamera& camera, double receive_time_s,
                   const sim::Vector6<T>& state_ecef, const sim::BallisticModel& model,
-                  const sim::LosOptions& los_options, T* pixel) {
+                  const sim::LosOptions& los_options, T* pixel, const T& drag_factor = T(1.0)) {
   const sim::Vector3<T> r = state_ecef.template head<3>();
   const sim::Vector3<T> v = state_ecef.template tail<3>();
-  const sim::Vector3<T> a = sim::BallisticDerivative(model, state_ecef).template tail<3>();
+  const sim::Vector3<T> a = sim::BallisticDerivative(model, state_ecef, drag_factor).template tail<3>();
   const T t_r(receive_time_s);
   auto position_at = [&](const T& t) -> sim::Vector3<T> {
     const T dt = t - t_r;

@@ -14,7 +14,8 @@ namespace {
 
 struct FitResult {
   sim::Vector6<double> state;
-  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  double log_drag_factor = 0.0;
+  Matrix7d covariance = Matrix7d::Zero();
   EstimateSummary summary;
   std::vector<Eigen::Vector2d> residuals_px;
 };
@@ -53,14 +54,21 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
   StateParameterization parameterization;
   parameterization.reference = start;
   double p[6] = {0, 0, 0, 0, 0, 0};
-  TrajectoryCache cache(&model, &parameterization, Times(observations), p);
+  double q = 0.0;
+  const bool fit_drag = model.dynamics.drag.enabled && options.drag_log_sigma > 0.0;
+  TrajectoryCache cache(&model, &parameterization, Times(observations), p, &q);
   ceres::Problem::Options problem_options;
   problem_options.evaluation_callback = &cache;
   ceres::Problem problem(problem_options);
   for (size_t i = 0; i < observations.size(); ++i) {
     ceres::LossFunction* loss =
         robust && options.robust_loss_sigma > 0.0 ? new ceres::HuberLoss(options.robust_loss_sigma) : nullptr;
-    problem.AddResidualBlock(new PixelResidual(&model, &cache, i, observations[i]), loss, p);
+    problem.AddResidualBlock(new PixelResidual(&model, &cache, i, observations[i]), loss, p, &q);
+  }
+  if (fit_drag) {
+    problem.AddResidualBlock(new DragPriorResidual(options.drag_log_sigma), nullptr, &q);
+  } else {
+    problem.SetParameterBlockConstant(&q);
   }
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_QR;
@@ -82,6 +90,7 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
   s.observations_per_camera = CountPerCamera(observations, model.cameras.size());
   s.converged = summary.termination_type == ceres::CONVERGENCE;
   out.state = parameterization.State(p);
+  out.log_drag_factor = q;
   if (!summary.IsSolutionUsable()) {
     s.failure = "solver failed: " + summary.message;
     return out;
@@ -98,7 +107,7 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
     const Observation& o = observations[i];
     double pixel[2];
     if (!PredictPixel(model.cameras[static_cast<size_t>(o.camera_index)], o.t_s, cache.state(i),
-                      model.dynamics, model.los, pixel)) {
+                      model.dynamics, model.los, pixel, std::exp(q))) {
       s.failure = "the fitted target is behind camera " + model.cameras[static_cast<size_t>(o.camera_index)].id;
       return out;
     }
@@ -111,10 +120,13 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
   s.rms_residual_px = std::sqrt(sum_px / n_axes);
   s.rms_normalized = std::sqrt(sum_w / n_axes);
 
-  // Geometry: condition of the Fisher information in the scaled parameters.
-  const Eigen::MatrixXd j = WhitenedJacobian(observations, model, out.state, parameterization);
-  const Eigen::Matrix<double, 6, 6> fisher = j.transpose() * j;
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(fisher);
+  // Geometry: condition of the Fisher information of the state (scaled
+  // parameters; with q estimated, of the state and q with q's prior).
+  const Eigen::MatrixXd j = WhitenedJacobian(observations, model, out.state, q, parameterization);
+  Matrix7d fisher7 = j.transpose() * j;
+  if (fit_drag) fisher7(6, 6) += 1.0 / (options.drag_log_sigma * options.drag_log_sigma);
+  const Eigen::MatrixXd fisher = fit_drag ? Eigen::MatrixXd(fisher7) : Eigen::MatrixXd(fisher7.topLeftCorner<6, 6>());
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(fisher);
   const double max_ev = eig.eigenvalues().maxCoeff(), min_ev = eig.eigenvalues().minCoeff();
   s.reciprocal_condition = max_ev > 0.0 ? std::max(min_ev, 0.0) / max_ev : 0.0;
   if (!(s.reciprocal_condition > options.min_reciprocal_condition)) {
@@ -132,14 +144,27 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
   covariance_options.num_threads = 1;
   ceres::Covariance covariance(covariance_options);
   std::vector<std::pair<const double*, const double*>> blocks = {{p, p}};
-  double cov_p[36];
-  if (!covariance.Compute(blocks, &problem) || !covariance.GetCovarianceBlock(p, p, cov_p)) {
+  if (fit_drag) {
+    blocks.push_back({p, &q});
+    blocks.push_back({&q, &q});
+  }
+  double cov_pp[36], cov_pq[6], cov_qq = 0.0;
+  if (!covariance.Compute(blocks, &problem) || !covariance.GetCovarianceBlock(p, p, cov_pp) ||
+      (fit_drag && (!covariance.GetCovarianceBlock(p, &q, cov_pq) ||
+                    !covariance.GetCovarianceBlock(&q, &q, &cov_qq)))) {
     s.failure = "covariance could not be computed (degenerate geometry)";
     return out;
   }
-  const Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> cp(cov_p);
-  const Eigen::Matrix<double, 6, 6> scale = parameterization.scale.asDiagonal();
-  out.covariance = scale * cp * scale;
+  Matrix7d cp = Matrix7d::Zero();
+  cp.topLeftCorner<6, 6>() = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(cov_pp);
+  if (fit_drag) {
+    cp.block<6, 1>(0, 6) = Eigen::Map<const Eigen::Matrix<double, 6, 1>>(cov_pq);
+    cp.block<1, 6>(6, 0) = cp.block<6, 1>(0, 6).transpose();
+    cp(6, 6) = cov_qq;
+  }
+  Eigen::Matrix<double, 7, 1> scale;
+  scale << parameterization.scale, 1.0;
+  out.covariance = scale.asDiagonal() * cp * scale.asDiagonal();
   s.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
@@ -150,7 +175,9 @@ TrajectoryEstimate MakeEstimate(const std::string& method, const ProblemModel& m
   e.method = method;
   e.epoch_s = model.epoch_s;
   e.state = fit.state;
-  e.covariance = fit.covariance;
+  e.log_drag_factor = fit.log_drag_factor;
+  e.full_covariance = fit.covariance;
+  e.covariance = fit.covariance.topLeftCorner<6, 6>();
   e.summary = std::move(fit.summary);
   e.observations = observations;
   e.residuals_px = std::move(fit.residuals_px);
@@ -174,38 +201,50 @@ std::string EstimateSummary::BriefReport() const {
 }
 
 Eigen::MatrixXd WhitenedJacobian(const std::vector<Observation>& observations, const ProblemModel& model,
-                                 const sim::Vector6<double>& state,
-                                 const StateParameterization& parameterization_in) {
-  StateParameterization parameterization = parameterization_in;
+                                 const sim::Vector6<double>& state, double log_drag_factor,
+                                 const StateParameterization& parameterization) {
   const sim::Vector6<double> p_state = parameterization.Parameters(state);
   double p[6];
   for (int i = 0; i < 6; ++i) p[i] = p_state[i];
-  TrajectoryCache cache(&model, &parameterization, Times(observations), p);
+  double q = log_drag_factor;
+  TrajectoryCache cache(&model, &parameterization, Times(observations), p, &q);
   cache.PrepareForEvaluation(true, true);
-  Eigen::MatrixXd j(2 * static_cast<Eigen::Index>(observations.size()), 6);
+  Eigen::MatrixXd j(2 * static_cast<Eigen::Index>(observations.size()), 7);
   for (size_t i = 0; i < observations.size(); ++i) {
     PixelResidual residual(&model, &cache, i, observations[i]);
     double r[2];
-    double jac[12];
-    double* jacobians[1] = {jac};
-    const double* parameters[1] = {p};
+    double jac_p[12], jac_q[2];
+    double* jacobians[2] = {jac_p, jac_q};
+    const double* parameters[2] = {p, &q};
     if (!residual.Evaluate(parameters, r, jacobians)) {
       throw RuntimeFailure("target behind the camera while evaluating the Jacobian");
     }
-    j.middleRows(2 * static_cast<Eigen::Index>(i), 2) =
-        Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>(jac);
+    const Eigen::Index row = 2 * static_cast<Eigen::Index>(i);
+    j.block(row, 0, 2, 6) = Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>(jac_p);
+    j(row, 6) = jac_q[0];
+    j(row + 1, 6) = jac_q[1];
   }
   return j;
 }
 
-Eigen::Matrix<double, 6, 6> CramerRaoBound(const std::vector<Observation>& observations,
-                                           const ProblemModel& model, const sim::Vector6<double>& state) {
+Matrix7d CramerRaoBound(const std::vector<Observation>& observations, const ProblemModel& model,
+                        const sim::Vector6<double>& state, double drag_log_sigma) {
   StateParameterization parameterization;
   parameterization.reference = state;
-  const Eigen::MatrixXd j = WhitenedJacobian(observations, model, state, parameterization);
-  const Eigen::Matrix<double, 6, 6> fisher = j.transpose() * j;
-  const Eigen::Matrix<double, 6, 6> scale = parameterization.scale.asDiagonal();
-  return scale * fisher.completeOrthogonalDecomposition().pseudoInverse() * scale;
+  const Eigen::MatrixXd j = WhitenedJacobian(observations, model, state, 0.0, parameterization);
+  Matrix7d fisher = j.transpose() * j;
+  Matrix7d bound_scaled = Matrix7d::Zero();
+  const bool with_drag = model.dynamics.drag.enabled && drag_log_sigma > 0.0;
+  if (with_drag) {
+    fisher(6, 6) += 1.0 / (drag_log_sigma * drag_log_sigma);
+    bound_scaled = fisher.completeOrthogonalDecomposition().pseudoInverse();
+  } else {
+    const Eigen::Matrix<double, 6, 6> f6 = fisher.topLeftCorner<6, 6>();
+    bound_scaled.topLeftCorner<6, 6>() = f6.completeOrthogonalDecomposition().pseudoInverse();
+  }
+  Eigen::Matrix<double, 7, 1> scale;
+  scale << parameterization.scale, 1.0;
+  return scale.asDiagonal() * bound_scaled * scale.asDiagonal();
 }
 
 TrajectoryEstimate EstimateTrajectory(const std::vector<Observation>& observations, const ProblemModel& model,
@@ -290,7 +329,9 @@ TrajectoryEstimate EstimatePaperMethod(const std::vector<Observation>& observati
     return failed;
   }
   FitResult fit = RunFit(smoothed, model, options, start, false);
-  // Unweighted fit: scale the covariance by the residual variance.
+  // Unweighted fit: scale the covariance by the residual variance (the
+  // drag prior, if any, is not unweighted: this is the paper's own rule,
+  // applied as it would be).
   const double dof = std::max(1.0, 2.0 * static_cast<double>(smoothed.size()) - 6.0);
   fit.covariance *= 2.0 * fit.summary.final_cost / dof;
   return MakeEstimate("paper", model, smoothed, std::move(fit));

@@ -27,6 +27,9 @@ namespace irtrack::estimate {
 
 struct EstimateOptions {
   double robust_loss_sigma = 3.0;   // Huber threshold [sigma]; <= 0: plain least squares
+  // Estimate q = ln(beta_model / beta) with a Gaussian prior of this sigma
+  // (0: q held at 0, the drag model taken as exact). Only with drag on.
+  double drag_log_sigma = 0.0;
   int max_iterations = 100;
   double function_tolerance = 1e-14;
   double gradient_tolerance = 1e-14;
@@ -57,11 +60,18 @@ struct EstimateSummary {
   std::string BriefReport() const;
 };
 
+using Matrix7d = Eigen::Matrix<double, 7, 7>;
+
 struct TrajectoryEstimate {
   std::string method;  // "subpixel" or "paper"
   double epoch_s = 0.0;
   sim::Vector6<double> state = sim::Vector6<double>::Zero();           // ECEF [m, m/s]
-  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  // of the state
+  // ln of the drag factor (drag = exp(q) x the model's) and the joint
+  // covariance of (state, q); q's row and column are zero when q is not
+  // estimated.
+  double log_drag_factor = 0.0;
+  Matrix7d full_covariance = Matrix7d::Zero();
   EstimateSummary summary;
   std::vector<Observation> observations;  // as fitted (the paper method: smoothed pixels)
   std::vector<Eigen::Vector2d> residuals_px;  // predicted - observed, per observation
@@ -83,16 +93,18 @@ TrajectoryEstimate EstimatePaperMethod(const std::vector<Observation>& observati
                                        const ProblemModel& model, const EstimateOptions& options,
                                        const PaperMethodOptions& paper);
 
-// The whitened Jacobian (2N x 6, scaled parameters) of the observations at a
-// given epoch state; used for the covariance and for the Cramer-Rao bound.
+// The whitened Jacobian (2N x 7: scaled state, then q) of the observations
+// at a given epoch state and q; used for the geometry check and for the
+// Cramer-Rao bound.
 Eigen::MatrixXd WhitenedJacobian(const std::vector<Observation>& observations,
                                  const ProblemModel& model, const sim::Vector6<double>& state,
-                                 const StateParameterization& parameterization);
+                                 double log_drag_factor, const StateParameterization& parameterization);
 
-// The Cramer-Rao bound of the epoch state [m, m/s]^2: the inverse Fisher
-// information of the same residuals at `state` (the truth, in evaluation).
-Eigen::Matrix<double, 6, 6> CramerRaoBound(const std::vector<Observation>& observations,
-                                           const ProblemModel& model,
-                                           const sim::Vector6<double>& state);
+// The Cramer-Rao bound of (state [m, m/s], q) at `state` and q = 0 (the
+// truth, in evaluation): the inverse Fisher information of the same
+// residuals, plus the prior on q when drag_log_sigma > 0 (else q is known
+// and its row and column are zero).
+Matrix7d CramerRaoBound(const std::vector<Observation>& observations, const ProblemModel& model,
+                        const sim::Vector6<double>& state, double drag_log_sigma);
 
 }  // namespace irtrack::estimate

@@ -34,10 +34,11 @@ Report MakeReport(const sim::TruthTrajectory& truth, const EstimationResult& res
   // The bound needs only the truth and the observations: it is reported
   // even when the estimate failed.
   if (!crlb_observations.empty()) {
-    const Eigen::Matrix<double, 6, 6> crlb = CramerRaoBound(crlb_observations, result.model, x_true);
+    const Matrix7d crlb = CramerRaoBound(crlb_observations, result.model, x_true, result.drag_log_sigma);
     r.crlb_position_sigma_m = std::sqrt(crlb.topLeftCorner<3, 3>().trace());
-    r.crlb_velocity_sigma_mps = std::sqrt(crlb.bottomRightCorner<3, 3>().trace());
-    const ImpactPrediction at_truth = PredictImpact(result.model.epoch_s, x_true, crlb, result.model.dynamics);
+    r.crlb_velocity_sigma_mps = std::sqrt(crlb.block<3, 3>(3, 3).trace());
+    const ImpactPrediction at_truth =
+        PredictImpact(result.model.epoch_s, x_true, 0.0, crlb, result.model.dynamics);
     if (at_truth.valid) {
       r.crlb_cep50_km = at_truth.ellipse.cep50_m / 1e3;
       r.crlb_cep90_km = at_truth.ellipse.cep90_m / 1e3;

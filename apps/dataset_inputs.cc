@@ -1,0 +1,128 @@
+// SPDX-License-Identifier: MIT
+#include "apps/dataset_inputs.h"
+
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+#include "core/config_reader.h"
+#include "core/error.h"
+#include "core/units.h"
+#include "estimate/estimate_io.h"
+#include "sim/truth_io.h"
+
+namespace irtrack::apps {
+
+namespace fs = std::filesystem;
+
+estimate::BurnoutEstimate ReadBurnoutYaml(const fs::path& path) {
+  const ConfigReader r = ConfigReader::FromFile(path.string());
+  estimate::BurnoutEstimate b;
+  b.t_s = r.Number("burnout_time_s", -1e9, 1e9);
+  b.sigma_s = r.Number("sigma_s", 0.0, 1e9);
+  return b;
+}
+
+estimate::BurnoutEstimate CombineBurnouts(const std::vector<estimate::BurnoutEstimate>& per_camera) {
+  IRTRACK_CHECK(!per_camera.empty()) << "no burn-out estimates";
+  double weight_sum = 0.0, sum = 0.0;
+  for (const auto& b : per_camera) {
+    const double sigma = std::max(b.sigma_s, 1e-3);  // a zero sigma must not take all the weight
+    weight_sum += 1.0 / (sigma * sigma);
+    sum += b.t_s / (sigma * sigma);
+  }
+  return {sum / weight_sum, 1.0 / std::sqrt(weight_sum)};
+}
+
+DatasetInputs LoadDatasetInputs(const fs::path& dir, const std::string& scenario_path,
+                                double burnout_override_s, bool tracks_required) {
+  if (!fs::is_directory(dir)) throw InputError(dir.string() + ": not a dataset directory");
+  DatasetInputs in;
+  const fs::path scenario = scenario_path.empty() ? dir / "scenario.yaml" : fs::path(scenario_path);
+  if (!fs::exists(scenario)) {
+    throw InputError(scenario.string() + ": missing (datasets written by irtrack carry their scenario; "
+                     "give --scenario for others)");
+  }
+  in.scenario = LoadScenarioFile(scenario.string());
+  in.cameras = sim::ReadCamerasYaml(dir / "cameras.yaml");
+  std::vector<estimate::BurnoutEstimate> burnouts;
+  for (const sim::SatelliteCamera& camera : in.cameras) {
+    const fs::path tracks = dir / camera.id / "tracks.csv";
+    if (!fs::exists(tracks)) {
+      if (tracks_required) in.warnings.push_back(tracks.string() + ": missing, camera " + camera.id + " is blind");
+      continue;
+    }
+    for (Track& t : estimate::ReadTracksCsv(tracks, camera.id)) in.tracks.push_back(std::move(t));
+    const fs::path burnout = dir / camera.id / "burnout.yaml";
+    if (fs::exists(burnout)) burnouts.push_back(ReadBurnoutYaml(burnout));
+  }
+  if (burnout_override_s >= 0.0) {
+    in.burnout = {burnout_override_s, 0.0};
+  } else if (!burnouts.empty()) {
+    in.burnout = CombineBurnouts(burnouts);
+  } else if (tracks_required) {
+    throw InputError(dir.string() + ": no <camera>/burnout.yaml found (run `irtrack detect`, or give --burnout-s)");
+  }
+  for (const std::string& w : in.warnings) std::cerr << "irtrack: warning: " << w << "\n";
+  return in;
+}
+
+fs::path ObservationsPathFor(const fs::path& estimate_yaml) {
+  fs::path p = estimate_yaml;
+  return p.replace_filename(p.stem().string() + "_observations.csv");
+}
+
+std::string EstimateSummaryText(const estimate::EstimationResult& result) {
+  std::ostringstream out;
+  const estimate::EstimateSummary& s = result.estimate.summary;
+  out << "method " << result.method << ", window " << result.window << " [" << result.window_begin_s << ", "
+      << result.window_end_s << "] s, epoch " << result.model.epoch_s << " s (burn-out " << result.burnout.t_s
+      << " +/- " << result.burnout.sigma_s << " s)\n";
+  out << "  " << s.BriefReport() << "\n";
+  if (result.IsUsable()) {
+    const estimate::ImpactPrediction& p = result.impact;
+    out << "  impact t = " << p.t_s << " s at (" << RadToDeg(p.geodetic.latitude_rad) << ", "
+        << RadToDeg(p.geodetic.longitude_rad) << ") deg; 1-sigma ellipse " << p.ellipse.a_m / 1e3 << " x "
+        << p.ellipse.b_m / 1e3 << " km at " << RadToDeg(p.ellipse.azimuth_rad) << " deg; CEP50 "
+        << p.ellipse.cep50_m / 1e3 << " km, CEP90 " << p.ellipse.cep90_m / 1e3 << " km\n";
+    out << "  estimate took " << result.run_time_s << " s\n";
+  }
+  return out.str();
+}
+
+estimate::Report EvaluateStoredEstimate(const DatasetInputs& in, const fs::path& estimate_yaml) {
+  const estimate::StoredEstimate stored = estimate::ReadEstimateYaml(estimate_yaml);
+  const sim::TruthTrajectory truth = sim::SimulateScenario(in.scenario.sim);
+  estimate::EstimationResult result;
+  result.method = stored.method;
+  result.window = stored.window;
+  result.window_begin_s = stored.window_begin_s;
+  result.window_end_s = stored.window_end_s;
+  result.burnout = stored.burnout;
+  result.run_time_s = stored.estimate_time_s;
+  result.model.cameras = in.cameras;
+  result.model.dynamics = estimate::MakeDynamics(in.scenario.estimate, in.scenario.sim);
+  result.model.los = estimate::MakeLosOptions(in.scenario.estimate, in.scenario.sim);
+  result.model.epoch_s = stored.epoch_s;
+  result.drag_log_sigma = in.scenario.estimate.solver.drag_log_sigma;
+  result.estimate.method = stored.method;
+  result.estimate.epoch_s = stored.epoch_s;
+  result.estimate.summary.num_observations = stored.num_observations;
+  if (stored.usable) {
+    result.estimate.state = stored.state;
+    result.estimate.covariance = stored.covariance;
+    result.estimate.log_drag_factor = stored.log_drag_factor;
+    result.estimate.full_covariance = stored.full_covariance;
+    result.estimate.summary.rms_residual_px = stored.rms_residual_px;
+    result.estimate.summary.rms_normalized = stored.rms_normalized;
+    result.impact = estimate::PredictImpact(stored.epoch_s, stored.state, stored.log_drag_factor,
+                                            stored.full_covariance, result.model.dynamics);
+  } else {
+    result.estimate.summary.failure = stored.failure;
+  }
+  const std::vector<estimate::Observation> crlb_observations =
+      estimate::SelectObservations(in.tracks, in.cameras, stored.window_begin_s, stored.window_end_s);
+  return estimate::MakeReport(truth, result, crlb_observations);
+}
+
+}  // namespace irtrack::apps

@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: MIT
+// What the estimate and evaluate commands read from a dataset directory.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "apps/scenario_file.h"
+#include "core/detection.h"
+#include "estimate/estimation_run.h"
+#include "estimate/evaluation/report.h"
+#include "sim/satellite_camera.h"
+
+namespace irtrack::apps {
+
+struct DatasetInputs {
+  ScenarioFile scenario;
+  std::vector<sim::SatelliteCamera> cameras;
+  std::vector<Track> tracks;             // all cameras
+  estimate::BurnoutEstimate burnout;     // combined over cameras
+  std::vector<std::string> warnings;
+};
+
+// Reads DIR/scenario.yaml (or `scenario_path`), DIR/cameras.yaml, each
+// camera's tracks.csv and burnout.yaml. A camera without tracks.csv is a
+// warning (it is blind; the estimator then says whether the rest suffice).
+// burnout_override_s >= 0 replaces the detected burn-out time.
+DatasetInputs LoadDatasetInputs(const std::filesystem::path& dir, const std::string& scenario_path,
+                                double burnout_override_s, bool tracks_required = true);
+
+// Reads <camera>/burnout.yaml files and combines them (inverse-variance mean).
+estimate::BurnoutEstimate CombineBurnouts(const std::vector<estimate::BurnoutEstimate>& per_camera);
+estimate::BurnoutEstimate ReadBurnoutYaml(const std::filesystem::path& path);
+
+// "estimate.yaml" -> "estimate_observations.csv" beside it.
+std::filesystem::path ObservationsPathFor(const std::filesystem::path& estimate_yaml);
+
+std::string EstimateSummaryText(const estimate::EstimationResult& result);
+
+// Re-simulates the truth from the dataset's scenario and evaluates a stored
+// estimate; the Cramer-Rao bound uses the tracks' own covariances over the
+// estimate's window (so the paper method is bounded by the same data).
+estimate::Report EvaluateStoredEstimate(const DatasetInputs& inputs,
+                                        const std::filesystem::path& estimate_yaml);
+
+}  // namespace irtrack::apps

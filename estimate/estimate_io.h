@@ -1,0 +1,54 @@
+// SPDX-License-Identifier: MIT
+// Files of `irtrack estimate` and `irtrack evaluate`:
+//   <camera_id>/tracks.csv     (read)  track_id,frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr
+//   estimate.yaml              (write/read) method, epoch_s, state, covariance, rms_residual_px,
+//                              iterations, converged, impact {time_s, lat_deg, lon_deg,
+//                              ellipse {a_km, b_km, azimuth_deg}, cep50_km, cep90_km}, ...
+//   estimate_observations.csv  (write/read) the observations as fitted, with residuals
+//   report.yaml                (write) the evaluation against the truth
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/detection.h"
+#include "estimate/estimation_run.h"
+#include "estimate/evaluation/report.h"
+
+namespace irtrack::estimate {
+
+// Reads one camera's tracks.csv; errors name the file, line and column.
+std::vector<Track> ReadTracksCsv(const std::filesystem::path& path, const std::string& camera_id);
+std::string TracksCsv(const std::vector<Track>& tracks);
+
+std::string EstimateYaml(const EstimationResult& result);
+std::string ObservationsCsv(const EstimationResult& result);
+
+// What `irtrack evaluate` needs back from an estimate.
+struct StoredEstimate {
+  std::string method;
+  bool usable = false;
+  std::string failure;
+  std::string window;
+  double window_begin_s = 0.0;
+  double window_end_s = 0.0;
+  int num_observations = 0;
+  double epoch_s = 0.0;
+  BurnoutEstimate burnout;
+  sim::Vector6<double> state = sim::Vector6<double>::Zero();
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  double log_drag_factor = 0.0;
+  Eigen::Matrix<double, 7, 7> full_covariance = Eigen::Matrix<double, 7, 7>::Zero();
+  double rms_residual_px = 0.0;
+  double rms_normalized = 0.0;
+  double estimate_time_s = 0.0;
+};
+StoredEstimate ReadEstimateYaml(const std::filesystem::path& path);
+// Observations of estimate_observations.csv, camera ids mapped to indices of `cameras`.
+std::vector<Observation> ReadObservationsCsv(const std::filesystem::path& path,
+                                             const std::vector<sim::SatelliteCamera>& cameras);
+
+std::string ReportYaml(const Report& report);
+
+}  // namespace irtrack::estimate
