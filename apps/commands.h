@@ -9,5 +9,8 @@
 namespace irtrack::apps {
 
 void AddSimulateCommand(CLI::App& app);
+void AddRenderCommand(CLI::App& app);
+// estimate and evaluate.
+void AddEstimateCommands(CLI::App& app);
 
 }  // namespace irtrack::apps

@@ -16,6 +16,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("irtrack ") + irtrack::kVersion);
   app.require_subcommand(1);
   irtrack::apps::AddSimulateCommand(app);
+  irtrack::apps::AddRenderCommand(app);
+  irtrack::apps::AddEstimateCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

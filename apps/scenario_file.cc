@@ -6,6 +6,8 @@ namespace irtrack::apps {
 ScenarioFile ParseScenarioFile(const ConfigReader& root) {
   ScenarioFile file;
   file.sim = sim::ParseScenario(root);
+  if (root.Has("render")) file.render = render::ParseRenderConfig(root, file.sim);
+  file.estimate = estimate::ParseEstimationConfig(root);
   root.RejectUnknownKeys();
   return file;
 }

@@ -21,6 +21,12 @@ StagingDir::StagingDir(const fs::path& final_dir, bool overwrite)
                      ": output directory already exists (choose another --out or remove it)");
   }
   fs::path parent = fs::absolute(final_, ec).parent_path();
+  // Remember the outermost missing ancestor so an uncommitted run can remove
+  // what it created (and nothing else).
+  for (fs::path p = parent; !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+    created_parent_ = p;
+    if (p == p.parent_path()) break;
+  }
   fs::create_directories(parent, ec);
   if (ec) throw InputError(parent.string() + ": cannot create directory: " + ec.message());
   staging_ = parent / (final_.filename().string() + ".partial-" + std::to_string(::getpid()));
@@ -40,6 +46,13 @@ StagingDir::~StagingDir() {
   if (!committed_) {
     std::error_code ec;
     fs::remove_all(staging_, ec);
+    // fs::remove deletes only empty directories: anything another process
+    // put there meanwhile is kept.
+    if (!created_parent_.empty()) {
+      for (fs::path p = staging_.parent_path(); fs::remove(p, ec); p = p.parent_path()) {
+        if (p == created_parent_) break;
+      }
+    }
   }
 }
 

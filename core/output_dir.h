@@ -4,8 +4,9 @@
 // A StagingDir writes into "<final>.partial-<pid>" beside the final path and
 // renames it to the final path in Commit(). If the program throws or is
 // interrupted before Commit(), the destructor removes the staging directory
-// (a killed process leaves only a *.partial-* directory, which never looks
-// complete). The final path must not exist unless `overwrite` is set.
+// and any parent directories the constructor had to create (a killed process
+// leaves only a *.partial-* directory, which never looks complete). The final
+// path must not exist unless `overwrite` is set.
 #pragma once
 
 #include <filesystem>
@@ -31,6 +32,7 @@ class StagingDir {
  private:
   std::filesystem::path final_;
   std::filesystem::path staging_;
+  std::filesystem::path created_parent_;  // outermost parent we created; empty if none
   bool overwrite_ = false;
   bool committed_ = false;
 };

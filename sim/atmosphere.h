@@ -11,10 +11,11 @@
 // (isothermal 86-91 km, elliptical 91-110 km, linear 110-120 km, exponential
 // approach to 1000 K above), and density from a piecewise-exponential fit to
 // the 1976 tables (Vallado, "Fundamentals of Astrodynamics and
-// Applications", 4th ed., Table 8-4), anchored to the standard's 86 km value
-// and log-interpolated to it between 86 and 100 km; within a few percent of
-// the 1976 tables, which is far inside the day-to-day variability of the real
-// thermosphere. Pressure above 86 km is rho R* T / M0 (the mean molecular
+// Applications", 4th ed., Table 8-4, which is CIRA-72 above 100 km),
+// anchored to the standard's 86 km value and log-interpolated to it between
+// 86 and 100 km; 0.85x to 1.34x the 1976 tables (5 % low at 100 km, 34 %
+// high near 500 km; tests/sim/atmosphere_test.cc), which is inside the
+// day-to-day variability of the real thermosphere. Pressure above 86 km is rho R* T / M0 (the mean molecular
 // mass falls above 100 km; this matters for nothing irtrack computes:
 // drag needs density and, below 86 km, the speed of sound).
 // Below 0 km the troposphere layer is extended down to -5 km; above

@@ -8,8 +8,8 @@
 //   a_drag = -rho(h) |v| v / (2 beta),   beta = m / (C_D(Mach) S) [kg/m^2],
 // with the zonal gravity of sim/gravity.h (J2..J8 of WGS84 normal gravity by
 // default, which is the truth's gravity to ~1e-12), the 1976 atmosphere of
-// sim/atmosphere.h and the height of EllipsoidHeightApprox() (< 1 m error
-// below 1000 km, immaterial for density). Drag is optional: off, the
+// sim/atmosphere.h and the height of EllipsoidHeightApprox() (0.7 m error
+// at 120 km, 1e-4 of the density there; immaterial). Drag is optional: off, the
 // propagator is the pure midcourse model.
 //
 // Integration: classical 4th-order Runge-Kutta with fixed steps of at most
@@ -63,8 +63,11 @@ struct BallisticModel {
   double atmosphere_top_m = 120e3;     // [m]
 };
 
-// Height above the WGS84 ellipsoid [m], to < 1 m below 1000 km: the distance
-// from the centre minus the ellipsoid's geocentric radius in that direction.
+// Height above the WGS84 ellipsoid [m]: the distance from the centre minus
+// the ellipsoid's geocentric radius in that direction. It ignores the angle
+// (~e^2 sin 2 lat / 2) between the radius and the ellipsoid normal, so it
+// reads high by ~5.6e-6 h at 45 deg: 0.34 m at 60 km, 0.66 m at 120 km, 4.9 m
+// at 1000 km (tests/sim/ballistic_propagator_test.cc).
 template <typename T>
 T EllipsoidHeightApprox(const Vector3<T>& r) {
   using std::sqrt;
@@ -85,9 +88,11 @@ T LinearTable(const std::vector<double>& x, const std::vector<double>& y, const 
   return T(y[i]) + f * T(y[i + 1] - y[i]);
 }
 
-// Time derivative of the 6-state.
+// Time derivative of the 6-state. `drag_factor` multiplies the drag (it is
+// beta_model / beta_true: an estimator fits its logarithm).
 template <typename T>
-Vector6<T> BallisticDerivative(const BallisticModel& model, const Vector6<T>& x) {
+Vector6<T> BallisticDerivative(const BallisticModel& model, const Vector6<T>& x,
+                               const T& drag_factor = T(1.0)) {
   using std::sqrt;
   const Vector3<T> r = x.template head<3>();
   const Vector3<T> v = x.template tail<3>();
@@ -100,7 +105,8 @@ Vector6<T> BallisticDerivative(const BallisticModel& model, const Vector6<T>& x)
       const T speed = v.norm();
       const T sound = SpeedOfSound1976(h, temperature);
       const T cd = LinearTable(model.drag.cd_mach, model.drag.cd, T(speed / sound));
-      force = -(T(0.5) * density * speed * cd * T(model.drag.reference_area_m2 / model.drag.mass_kg)) * v;
+      force = -(T(0.5) * density * speed * cd * T(model.drag.reference_area_m2 / model.drag.mass_kg) *
+                drag_factor) * v;
     }
   }
   const Vector3<T> g = ZonalGravity(model.gravity, r);
@@ -116,12 +122,13 @@ Vector6<T> BallisticDerivative(const BallisticModel& model, const Vector6<T>& x)
 
 // One RK4 step of length h (h may be negative).
 template <typename T>
-Vector6<T> Rk4Step(const BallisticModel& model, const Vector6<T>& x, double h) {
+Vector6<T> Rk4Step(const BallisticModel& model, const Vector6<T>& x, double h,
+                   const T& drag_factor = T(1.0)) {
   const T hh(h);
-  const Vector6<T> k1 = BallisticDerivative(model, x);
-  const Vector6<T> k2 = BallisticDerivative(model, Vector6<T>(x + T(0.5) * hh * k1));
-  const Vector6<T> k3 = BallisticDerivative(model, Vector6<T>(x + T(0.5) * hh * k2));
-  const Vector6<T> k4 = BallisticDerivative(model, Vector6<T>(x + hh * k3));
+  const Vector6<T> k1 = BallisticDerivative(model, x, drag_factor);
+  const Vector6<T> k2 = BallisticDerivative(model, Vector6<T>(x + T(0.5) * hh * k1), drag_factor);
+  const Vector6<T> k3 = BallisticDerivative(model, Vector6<T>(x + T(0.5) * hh * k2), drag_factor);
+  const Vector6<T> k4 = BallisticDerivative(model, Vector6<T>(x + hh * k3), drag_factor);
   return x + (hh / T(6.0)) * (k1 + T(2.0) * k2 + T(2.0) * k3 + k4);
 }
 
@@ -136,7 +143,8 @@ double StepLimit(const BallisticModel& model, const Vector6<T>& x) {
 
 // Propagates x0 (at t0) to t1 in steps of at most the model's limits.
 template <typename T>
-Vector6<T> PropagateTo(const BallisticModel& model, double t0, const Vector6<T>& x0, double t1) {
+Vector6<T> PropagateTo(const BallisticModel& model, double t0, const Vector6<T>& x0, double t1,
+                       const T& drag_factor = T(1.0)) {
   Vector6<T> x = x0;
   double t = t0;
   const double direction = t1 >= t0 ? 1.0 : -1.0;
@@ -144,8 +152,9 @@ Vector6<T> PropagateTo(const BallisticModel& model, double t0, const Vector6<T>&
     const double limit = StepLimit(model, x);
     const double remaining = std::abs(t1 - t);
     // Equal steps over the rest of the interval, so no tiny last step.
-    const double h = remaining / std::ceil(remaining / limit - 1e-9);
-    x = Rk4Step(model, x, direction * std::min(h, remaining));
+    // (At least one step: an interval below 1e-9 of the limit gave 0 steps.)
+    const double h = remaining / std::max(1.0, std::ceil(remaining / limit - 1e-9));
+    x = Rk4Step(model, x, direction * std::min(h, remaining), drag_factor);
     t += direction * std::min(h, remaining);
   }
   return x;
@@ -154,7 +163,8 @@ Vector6<T> PropagateTo(const BallisticModel& model, double t0, const Vector6<T>&
 // States at each of `times` (any order, any side of t0), in the same order.
 template <typename T>
 std::vector<Vector6<T>> PropagateToTimes(const BallisticModel& model, double t0,
-                                         const Vector6<T>& x0, const std::vector<double>& times) {
+                                         const Vector6<T>& x0, const std::vector<double>& times,
+                                         const T& drag_factor = T(1.0)) {
   std::vector<size_t> order(times.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return times[a] < times[b]; });
@@ -164,14 +174,14 @@ std::vector<Vector6<T>> PropagateToTimes(const BallisticModel& model, double t0,
   Vector6<T> x = x0;
   double t = t0;
   for (auto it = first_after; it != order.end(); ++it) {
-    x = PropagateTo(model, t, x, times[*it]);
+    x = PropagateTo(model, t, x, times[*it], drag_factor);
     t = times[*it];
     out[*it] = x;
   }
   x = x0;
   t = t0;
   for (auto it = std::make_reverse_iterator(first_after); it != order.rend(); ++it) {
-    x = PropagateTo(model, t, x, times[*it]);
+    x = PropagateTo(model, t, x, times[*it], drag_factor);
     t = times[*it];
     out[*it] = x;
   }

@@ -73,7 +73,12 @@ struct FlightOptions {
   double max_duration_s = 3600.0;      // [s] give up if no impact by then
   double sample_step_s = 0.02;         // [s] spacing of the stored truth samples
   double relative_tolerance = 1e-12;   // Dormand-Prince error control
-  double absolute_tolerance_m = 1e-6;  // [m] (scaled to m/s and kg likewise)
+  // [m] (and m/s, kg, and the unit body axis likewise). Velocity and attitude
+  // errors are held by this term alone (rtol |v| ~ 3e-9 m/s): at 1e-6 the
+  // boost left the truth 1 m off at burn-out and 24 m at impact against a
+  // converged run; at 1e-9 it is 1 mm and 2 cm, for the same run time
+  // (tests/sim/flight_test.cc, TruthIsConvergedInTheTolerance).
+  double absolute_tolerance_m = 1e-9;
   bool rotating_earth = true;          // false: inertial, non-rotating Earth (tests)
   bool atmosphere = true;              // false: vacuum (tests)
   bool point_mass_gravity = false;     // true: mu/r^2 instead of normal gravity (tests)

@@ -89,6 +89,7 @@ CameraConfig ReadCamera(const ConfigReader& r) {
 Scenario ParseScenario(const ConfigReader& root) {
   Scenario s;
   s.file = root.file();
+  s.resolved_yaml = YAML::Dump(root.node()) + "\n";
   root.Integer("schema_version", 1, 1);
   {
     const ConfigReader r = root.Map("scenario");

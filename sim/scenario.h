@@ -63,7 +63,8 @@ struct SatelliteConfig {
 };
 
 struct Scenario {
-  std::string file;  // where it was read from
+  std::string file;           // where it was read from
+  std::string resolved_yaml;  // the whole file as parsed (written to datasets as scenario.yaml)
   std::string name;
   std::uint64_t seed = 0;
   std::string epoch_utc;

@@ -75,12 +75,17 @@ std::string EventsYaml(const TruthTrajectory& truth) {
   return std::string(out.c_str()) + "\n";
 }
 
-std::string CamerasYaml(const std::vector<SatelliteCamera>& cameras) {
+std::string CamerasYaml(const std::vector<SatelliteCamera>& cameras,
+                        const std::vector<YAML::Node>& camera_extra) {
+  IRTRACK_CHECK(camera_extra.empty() || camera_extra.size() == cameras.size())
+      << "camera_extra has " << camera_extra.size() << " entries for " << cameras.size()
+      << " cameras";
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << YAML::BeginMap << YAML::Key << "schema_version" << YAML::Value << 1;
   out << YAML::Key << "cameras" << YAML::Value << YAML::BeginSeq;
-  for (const SatelliteCamera& c : cameras) {
+  for (size_t index = 0; index < cameras.size(); ++index) {
+    const SatelliteCamera& c = cameras[index];
     out << YAML::BeginMap;
     out << YAML::Key << "id" << YAML::Value << c.id;
     out << YAML::Key << "position_ecef_m" << YAML::Value;
@@ -97,6 +102,11 @@ std::string CamerasYaml(const std::vector<SatelliteCamera>& cameras) {
     out << YAML::Key << "frame_rate_hz" << YAML::Value << c.frame_rate_hz;
     out << YAML::Key << "first_frame_s" << YAML::Value << c.first_frame_s;
     out << YAML::Key << "num_frames" << YAML::Value << c.num_frames;
+    if (!camera_extra.empty()) {
+      for (const auto& entry : camera_extra[index]) {
+        out << YAML::Key << entry.first << YAML::Value << entry.second;
+      }
+    }
     out << YAML::EndMap;
   }
   out << YAML::EndSeq << YAML::EndMap;
@@ -166,11 +176,13 @@ std::vector<TrackPoint> ApparentTrack(const SatelliteCamera& camera, const Truth
 }
 
 void WriteSimulation(const fs::path& dir, const Scenario& scenario, const TruthTrajectory& truth,
-                     const std::vector<SatelliteCamera>& cameras) {
+                     const std::vector<SatelliteCamera>& cameras,
+                     const std::vector<YAML::Node>& camera_extra) {
   fs::create_directories(dir / "truth");
   WriteFileAtomically(dir / "truth" / "trajectory.csv", TrajectoryCsv(truth, 10.0));
   WriteFileAtomically(dir / "truth" / "events.yaml", EventsYaml(truth));
-  WriteFileAtomically(dir / "cameras.yaml", CamerasYaml(cameras));
+  WriteFileAtomically(dir / "cameras.yaml", CamerasYaml(cameras, camera_extra));
+  WriteFileAtomically(dir / "scenario.yaml", scenario.resolved_yaml);
   for (const SatelliteCamera& camera : cameras) {
     fs::create_directories(dir / camera.id);
     WriteFileAtomically(dir / camera.id / "track.csv", TrackCsv(ApparentTrack(camera, truth, scenario)));

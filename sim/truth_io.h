@@ -6,8 +6,11 @@
 //                         x, y, z axes in ECEF), fx_px, fy_px, cx_px, cy_px, width_px,
 //                         height_px, frame_rate_hz, first_frame_s, num_frames
 //   <camera_id>/track.csv frame,t_s,u_px,v_px,in_fov,visible,range_m
+//   scenario.yaml         the scenario as parsed (later stages and `evaluate` read it)
 // Every file is written atomically (temporary name, then rename).
 #pragma once
+
+#include <yaml-cpp/yaml.h>
 
 #include <filesystem>
 #include <string>
@@ -22,7 +25,11 @@ namespace irtrack::sim {
 // trajectory.csv text, sampled every 1/rate_hz from launch to impact (and the impact itself).
 std::string TrajectoryCsv(const TruthTrajectory& truth, double rate_hz);
 std::string EventsYaml(const TruthTrajectory& truth);
-std::string CamerasYaml(const std::vector<SatelliteCamera>& cameras);
+// `camera_extra`, when not empty, holds one YAML map per camera whose keys
+// are appended to that camera's entry after the keys above (the renderer's
+// `sensor` block); the keys above are never changed by it.
+std::string CamerasYaml(const std::vector<SatelliteCamera>& cameras,
+                        const std::vector<YAML::Node>& camera_extra = {});
 std::string TrackCsv(const std::vector<TrackPoint>& track);
 
 // Reads cameras.yaml; errors name the file, line and key. Keys other than
@@ -34,8 +41,10 @@ std::vector<TrackPoint> ApparentTrack(const SatelliteCamera& camera, const Truth
                                       const Scenario& scenario);
 
 // Writes truth/, cameras.yaml and <id>/track.csv under `dir` (which exists).
+// `camera_extra` as in CamerasYaml.
 void WriteSimulation(const std::filesystem::path& dir, const Scenario& scenario,
-                     const TruthTrajectory& truth, const std::vector<SatelliteCamera>& cameras);
+                     const TruthTrajectory& truth, const std::vector<SatelliteCamera>& cameras,
+                     const std::vector<YAML::Node>& camera_extra = {});
 
 // The human summary printed by `irtrack simulate`: range, apogee, burn-out
 // state, flight time, and per camera the metres per pixel at the target and
