@@ -102,6 +102,13 @@ std::vector<TriangulatedPoint> TriangulateTracks(const std::vector<Observation>&
       used.push_back(c);
     }
     if (used.size() < 2) continue;
+    double widest = 0.0;  // the largest angle between any two rays
+    for (size_t i = 0; i < rays.size(); ++i) {
+      for (size_t k = i + 1; k < rays.size(); ++k) {
+        widest = std::max(widest, std::acos(std::clamp(rays[i].first.dot(rays[k].first), -1.0, 1.0)));
+      }
+    }
+    if (widest < options.min_ray_angle_rad) continue;
     const Eigen::Vector3d x0 = a_unweighted.ldlt().solve(b_unweighted);
     for (size_t i = 0; i < used.size(); ++i) {
       const sim::SatelliteCamera& cam = cameras[used[i]];
@@ -127,7 +134,9 @@ sim::Vector6<double> InitialState(const std::vector<Observation>& observations,
   const std::vector<TriangulatedPoint> points = TriangulateTracks(observations, model.cameras, options);
   if (points.size() < 4) {
     throw RuntimeFailure("cannot initialise: only " + std::to_string(points.size()) +
-                         " instants are seen by two cameras (need 4; is one camera blind?)");
+                         " instants are seen by two cameras at an angle of at least " +
+                         std::to_string(options.min_ray_angle_rad) +
+                         " rad (need 4; is one camera blind, or are the cameras co-located?)");
   }
   // Quadratic fit per axis over the first polynomial_span_s, time from the epoch.
   const double t_first = points.front().t_s;

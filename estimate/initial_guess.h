@@ -28,6 +28,7 @@ struct InitialGuessOptions {
   double sample_step_s = 1.0;        // [s] spacing of triangulated points
   double max_gap_s = 1.0;            // [s] no interpolation across a longer gap
   double polynomial_span_s = 60.0;   // [s] of points used by the quadratic
+  double min_ray_angle_rad = 1e-3;   // [rad] rays closer to parallel do not triangulate
   int max_iterations = 30;
 };
 

@@ -10,7 +10,8 @@
 // 86-1000 km: the standard's kinetic temperature profile, exactly
 // (isothermal 86-91 km, elliptical 91-110 km, linear 110-120 km, exponential
 // approach to 1000 K above), and density from a piecewise-exponential fit to
-// the 1976 tables (Vallado, "Fundamentals of Astrodynamics and
+// the 1976 tables, log-linear between its base densities (Vallado,
+// "Fundamentals of Astrodynamics and
 // Applications", 4th ed., Table 8-4, which is CIRA-72 above 100 km),
 // anchored to the standard's 86 km value and log-interpolated to it between
 // 86 and 100 km; 0.85x to 1.34x the 1976 tables (5 % low at 100 km, 34 %
@@ -122,19 +123,27 @@ T UpperTemperature(const T& z) {
   return T(1000.0) - T(640.0) * exp(T(-0.01875e-3) * xi);
 }
 
-// Density [kg/m^3] above 86 km.
+// Density [kg/m^3] above 86 km: log-linear between the tabulated base
+// densities (the table's own scale heights would leave ~0.2-2 % jumps at
+// the layer bases, which an integrator and its derivatives should not see),
+// and the last scale height above the last base.
 template <typename T>
 T UpperDensity(const T& z) {
   using std::exp;
   using std::log;
   if (z < T(kUpper[0].base_m)) {
-    // Log-linear between the standard's 86 km value and the 100 km fit.
+    // Log-linear between the standard's 86 km value and the 100 km base.
     const T f = (z - T(86e3)) / T(kUpper[0].base_m - 86e3);
     return exp(T(std::log(kRho86)) * (T(1.0) - f) + T(std::log(kUpper[0].density_kgpm3)) * f);
   }
   int i = 0;
   while (i + 1 < kNumUpper && z >= T(kUpper[i + 1].base_m)) ++i;
-  return T(kUpper[i].density_kgpm3) * exp(-(z - T(kUpper[i].base_m)) / T(kUpper[i].scale_height_m));
+  if (i + 1 == kNumUpper) {
+    return T(kUpper[i].density_kgpm3) * exp(-(z - T(kUpper[i].base_m)) / T(kUpper[i].scale_height_m));
+  }
+  const T f = (z - T(kUpper[i].base_m)) / T(kUpper[i + 1].base_m - kUpper[i].base_m);
+  return exp(T(std::log(kUpper[i].density_kgpm3)) * (T(1.0) - f) +
+             T(std::log(kUpper[i + 1].density_kgpm3)) * f);
 }
 
 }  // namespace atmosphere_internal

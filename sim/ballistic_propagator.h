@@ -61,6 +61,10 @@ struct BallisticModel {
   double max_step_s = 1.0;             // [s]
   double atmosphere_max_step_s = 0.05; // [s] below atmosphere_top_m with drag on
   double atmosphere_top_m = 120e3;     // [m]
+  // [m] no drag above: at 200 km it is ~5e-11 m/s^2 for beta ~ 1e4 kg/m^2
+  // (3 mm over a 600 s flight) and skipping the atmosphere model there
+  // halves the cost of a propagation.
+  double drag_ceiling_m = 200e3;
 };
 
 // Height above the WGS84 ellipsoid [m]: the distance from the centre minus
@@ -99,7 +103,7 @@ Vector6<T> BallisticDerivative(const BallisticModel& model, const Vector6<T>& x,
   Vector3<T> force = Vector3<T>::Zero();
   if (model.drag.enabled) {
     const T h = EllipsoidHeightApprox(r);
-    if (h < T(1000e3)) {
+    if (h < T(model.drag_ceiling_m)) {
       T temperature, pressure, density;
       Us1976(h, &temperature, &pressure, &density);
       const T speed = v.norm();

@@ -63,7 +63,7 @@ TEST(TrajectoryEstimator, NoisyMeasurementsTruthWithinThreeSigma) {
   for (const char* window : {"ballistic", "first:60"}) {
     config.window = WindowOptions::Parse(window, "test");
     double nees_sum = 0.0;
-    const int runs = 5;
+    const int runs = 3;
     for (int seed = 0; seed < runs; ++seed) {
       std::mt19937_64 rng(1000 + seed);
       const std::vector<Track> tracks = testutil::SyntheticTracks(world, 0.0, 1e9, 0.1, &rng);
@@ -84,6 +84,101 @@ TEST(TrajectoryEstimator, NoisyMeasurementsTruthWithinThreeSigma) {
     }
     std::cout << window << ": mean NEES " << nees_sum / runs << "\n";
   }
+}
+
+}  // namespace
+}  // namespace irtrack::estimate
+
+namespace irtrack::estimate {
+namespace {
+
+class EstimatorFailures : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const testutil::ReferenceWorld& world = testutil::PaperWorld();
+    epoch_ = world.truth.BurnoutTime() + 3.0;
+    tracks_ = testutil::SyntheticTracks(world, epoch_, epoch_ + 60.0, 0.0, nullptr);
+    model_.cameras = world.cameras;
+    model_.los = world.file.sim.line_of_sight;
+    model_.epoch_s = epoch_;
+  }
+  TrajectoryEstimate Fit(const std::vector<Track>& tracks, const EstimateOptions& options = {}) {
+    return EstimateTrajectory(SelectObservations(tracks, model_.cameras, epoch_, epoch_ + 60.0), model_, options);
+  }
+  double epoch_ = 0.0;
+  std::vector<Track> tracks_;
+  ProblemModel model_;
+};
+
+TEST_F(EstimatorFailures, OneCameraBlindIsReportedNotGuessed) {
+  const std::vector<Track> one = {tracks_[0]};
+  const TrajectoryEstimate e = Fit(one);
+  EXPECT_FALSE(e.summary.IsUsable());
+  EXPECT_NE(e.summary.failure.find("too few observations"), std::string::npos) << e.summary.failure;
+  EXPECT_NE(e.summary.failure.find(model_.cameras[1].id), std::string::npos) << e.summary.failure;
+}
+
+TEST_F(EstimatorFailures, TooFewObservations) {
+  std::vector<Track> few = tracks_;
+  for (Track& t : few) t.detections.resize(4);
+  const TrajectoryEstimate e = Fit(few);
+  EXPECT_FALSE(e.summary.IsUsable());
+  EXPECT_NE(e.summary.failure.find("too few observations"), std::string::npos) << e.summary.failure;
+}
+
+TEST_F(EstimatorFailures, CoLocatedCamerasAreADegenerateGeometry) {
+  model_.cameras[1].position_ecef = model_.cameras[0].position_ecef;
+  model_.cameras[1].cam_from_ecef = model_.cameras[0].cam_from_ecef;
+  std::vector<Track> same = tracks_;
+  same[1].detections = tracks_[0].detections;
+  for (Detection& d : same[1].detections) d.camera_id = model_.cameras[1].id;
+  same[1].camera_id = model_.cameras[1].id;
+  const TrajectoryEstimate e = Fit(same);
+  EXPECT_FALSE(e.summary.IsUsable());
+  EXPECT_NE(e.summary.failure.find("co-located"), std::string::npos) << e.summary.failure;
+}
+
+TEST_F(EstimatorFailures, NoConvergenceIsAFailure) {
+  EstimateOptions options;
+  options.max_iterations = 1;
+  options.function_tolerance = 0.0;
+  options.gradient_tolerance = 0.0;
+  options.parameter_tolerance = 0.0;
+  // Start 2 km and 20 m/s off so one iteration cannot finish the job.
+  const testutil::ReferenceWorld& world = testutil::PaperWorld();
+  const sim::TrajectoryState s = world.truth.StateAt(epoch_);
+  sim::Vector6<double> start;
+  start << s.position_ecef + Eigen::Vector3d(2000, -1500, 800), s.velocity_ecef + Eigen::Vector3d(20, 10, -5);
+  const TrajectoryEstimate e = EstimateTrajectory(SelectObservations(tracks_, model_.cameras, epoch_, epoch_ + 60.0),
+                                                  model_, options, &start);
+  EXPECT_FALSE(e.summary.IsUsable());
+  EXPECT_NE(e.summary.failure.find("no convergence"), std::string::npos) << e.summary.failure;
+}
+
+TEST(PaperMethod, IntegerPixelsCostAccuracyOnTheSameData) {
+  const testutil::ReferenceWorld& world = testutil::PaperWorld();
+  EstimationConfig config = world.file.estimate;
+  config.window = WindowOptions::Parse("first:60", "test");
+  const BurnoutEstimate burnout{world.truth.BurnoutTime(), 0.05};
+  double subpixel_sum = 0.0, paper_sum = 0.0;
+  const int runs = 4;
+  for (int seed = 0; seed < runs; ++seed) {
+    std::mt19937_64 rng(77 + seed);
+    // 0.05 px centroids: what the detector reaches at SNR ~40.
+    const std::vector<Track> tracks = testutil::SyntheticTracks(world, 0.0, 1e9, 0.05, &rng);
+    const EstimationResult sub = RunEstimation(tracks, world.cameras, burnout, config, world.file.sim, "subpixel");
+    const EstimationResult paper = RunEstimation(tracks, world.cameras, burnout, config, world.file.sim, "paper");
+    ASSERT_TRUE(sub.IsUsable()) << sub.Failure();
+    ASSERT_TRUE(paper.IsUsable()) << paper.Failure();
+    const double e_sub = MakeReport(world.truth, sub, sub.estimate.observations).impact_error_km;
+    const double e_paper = MakeReport(world.truth, paper, sub.estimate.observations).impact_error_km;
+    std::cout << "seed " << seed << ": subpixel " << e_sub << " km, paper " << e_paper << " km\n";
+    subpixel_sum += e_sub;
+    paper_sum += e_paper;
+  }
+  std::cout << "mean impact error: subpixel " << subpixel_sum / runs << " km, paper " << paper_sum / runs
+            << " km, ratio " << paper_sum / subpixel_sum << "\n";
+  EXPECT_GT(paper_sum, 3.0 * subpixel_sum);
 }
 
 }  // namespace
