@@ -59,10 +59,13 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
   const double epoch = result.model.epoch_s;
   constexpr double kForever = std::numeric_limits<double>::infinity();
 
-  auto fit = [&](const std::vector<Observation>& observations) {
-    return method == "paper" ? EstimatePaperMethod(observations, result.model, config.solver, config.paper)
-                             : EstimateTrajectory(observations, result.model, config.solver);
+  // `start`: a state to begin from (the pilot's), else the triangulation.
+  auto fit = [&](const std::vector<Observation>& observations, const sim::Vector6<double>* start) {
+    return method == "paper"
+               ? EstimatePaperMethod(observations, result.model, config.solver, config.paper, start)
+               : EstimateTrajectory(observations, result.model, config.solver, start);
   };
+  std::optional<sim::Vector6<double>> pilot_state;
 
   double begin = epoch, end = kForever;
   switch (config.window.kind) {
@@ -74,7 +77,7 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
       break;
     case WindowOptions::Kind::kBallistic: {
       const TrajectoryEstimate pilot =
-          fit(SelectObservations(tracks, cameras, epoch, epoch + kPilotSpanS));
+          fit(SelectObservations(tracks, cameras, epoch, epoch + kPilotSpanS), nullptr);
       if (!pilot.summary.IsUsable()) {
         result.estimate = pilot;
         result.estimate.summary.failure = "pilot fit for the ballistic window: " + pilot.summary.failure;
@@ -83,13 +86,14 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
       const std::optional<double> terminal = PredictDescentThrough(
           result.model.dynamics, epoch, pilot.state, scenario.flight.terminal_altitude_m);
       if (terminal) end = *terminal;
+      pilot_state = pilot.state;
       break;
     }
   }
   const std::vector<Observation> observations = SelectObservations(tracks, cameras, begin, end);
   result.window_begin_s = begin;
   result.window_end_s = observations.empty() ? begin : std::min(end, observations.back().t_s);
-  result.estimate = fit(observations);
+  result.estimate = fit(observations, pilot_state ? &*pilot_state : nullptr);
   if (result.estimate.summary.IsUsable()) {
     result.impact = PredictImpact(epoch, result.estimate.state, result.estimate.log_drag_factor,
                                   result.estimate.full_covariance, result.model.dynamics);

@@ -275,7 +275,8 @@ TrajectoryEstimate EstimateTrajectory(const std::vector<Observation>& observatio
 }
 
 TrajectoryEstimate EstimatePaperMethod(const std::vector<Observation>& observations, const ProblemModel& model,
-                                       const EstimateOptions& options, const PaperMethodOptions& paper) {
+                                       const EstimateOptions& options, const PaperMethodOptions& paper,
+                                       const sim::Vector6<double>* initial) {
   options.Validate();
   IRTRACK_CHECK(paper.polynomial_degree >= 1 && paper.polynomial_degree <= 12) << "polynomial degree";
   // Integer pixels, smoothed per camera and axis by a polynomial in time.
@@ -322,11 +323,15 @@ TrajectoryEstimate EstimatePaperMethod(const std::vector<Observation>& observati
     return failed;
   }
   sim::Vector6<double> start;
-  try {
-    start = InitialState(smoothed, model, options.initial);
-  } catch (const RuntimeFailure& e) {
-    failed.summary.failure = e.what();
-    return failed;
+  if (initial != nullptr) {
+    start = *initial;
+  } else {
+    try {
+      start = InitialState(smoothed, model, options.initial);
+    } catch (const RuntimeFailure& e) {
+      failed.summary.failure = e.what();
+      return failed;
+    }
   }
   FitResult fit = RunFit(smoothed, model, options, start, false);
   // Unweighted fit: scale the covariance by the residual variance (the

@@ -31,9 +31,11 @@ struct EstimateOptions {
   // (0: q held at 0, the drag model taken as exact). Only with drag on.
   double drag_log_sigma = 0.0;
   int max_iterations = 100;
-  double function_tolerance = 1e-14;
-  double gradient_tolerance = 1e-14;
-  double parameter_tolerance = 1e-12;
+  // Ceres' stopping rules. A relative cost change of 1e-10 is ~1e-6 in chi^2
+  // for 10^4 observations: far below statistical meaning.
+  double function_tolerance = 1e-10;
+  double gradient_tolerance = 1e-12;
+  double parameter_tolerance = 1e-10;
   int min_observations_per_camera = 10;
   double min_reciprocal_condition = 1e-14;  // below: degenerate geometry
   int num_threads = 1;
@@ -91,7 +93,8 @@ struct PaperMethodOptions {
 
 TrajectoryEstimate EstimatePaperMethod(const std::vector<Observation>& observations,
                                        const ProblemModel& model, const EstimateOptions& options,
-                                       const PaperMethodOptions& paper);
+                                       const PaperMethodOptions& paper,
+                                       const sim::Vector6<double>* initial = nullptr);
 
 // The whitened Jacobian (2N x 7: scaled state, then q) of the observations
 // at a given epoch state and q; used for the geometry check and for the
