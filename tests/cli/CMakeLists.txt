@@ -1,1 +1,74 @@
 # SPDX-License-Identifier: MIT
+# Command-line tests of `irtrack simulate`, as GeographicLib tests its tools:
+# each runs the real executable through run_cli.cmake, which checks the exit
+# code, the one-line error naming the key (or the file), and that a failed
+# run writes nothing. Inputs: tests/data/sim/*.yaml (paper.yaml with one
+# defect each).
+set(IRTRACK_CLI_DATA ${PROJECT_SOURCE_DIR}/tests/data/sim)
+set(IRTRACK_CLI_OUT ${CMAKE_CURRENT_BINARY_DIR}/out)
+
+# irtrack_cli_test(NAME name SCENARIO file EXIT code [STDERR re] [STDOUT re]
+#                  [FILES a|b] [EXISTING_OUT])
+function(irtrack_cli_test)
+  cmake_parse_arguments(ARG "EXISTING_OUT" "NAME;SCENARIO;EXIT;STDERR;STDOUT;FILES" "" ${ARGN})
+  set(args -DIRTRACK=$<TARGET_FILE:irtrack> -DSCENARIO=${ARG_SCENARIO}
+           -DOUT=${IRTRACK_CLI_OUT}/${ARG_NAME} -DEXPECT_EXIT=${ARG_EXIT})
+  if(DEFINED ARG_STDERR)
+    list(APPEND args "-DSTDERR_REGEX=${ARG_STDERR}")
+  endif()
+  if(DEFINED ARG_STDOUT)
+    list(APPEND args "-DSTDOUT_REGEX=${ARG_STDOUT}")
+  endif()
+  if(DEFINED ARG_FILES)
+    list(APPEND args "-DEXPECT_FILES=${ARG_FILES}")
+  endif()
+  if(ARG_EXISTING_OUT)
+    list(APPEND args -DEXISTING_OUT=1)
+  endif()
+  add_test(NAME cli/${ARG_NAME}
+           COMMAND ${CMAKE_COMMAND} ${args} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli.cmake)
+  set_tests_properties(cli/${ARG_NAME} PROPERTIES LABELS "cli" TIMEOUT 60)
+endfunction()
+
+# Bad input: exit code 2 (configuration error), one line naming file:line
+# and the key path, nothing written. The line numbers are those of the
+# defect in each file (a missing key: the first line of its map; malformed
+# YAML: where yaml-cpp gives up, the defect's line or the next).
+irtrack_cli_test(NAME simulate_rejects_missing_key EXIT 2
+  SCENARIO ${IRTRACK_CLI_DATA}/missing_key.yaml
+  STDERR "missing_key\\.yaml:18: vehicle\\.thrust_vac_n: is required but missing")
+irtrack_cli_test(NAME simulate_rejects_unknown_key EXIT 2
+  SCENARIO ${IRTRACK_CLI_DATA}/unknown_key.yaml
+  STDERR "unknown_key\\.yaml:40: line_of_sight\\.aberation: unknown key")
+irtrack_cli_test(NAME simulate_rejects_wrong_type EXIT 2
+  SCENARIO ${IRTRACK_CLI_DATA}/wrong_type.yaml
+  STDERR "wrong_type\\.yaml:51: satellites\\[0\\]\\.camera\\.frame_rate_hz: must be a number, got 'fast'")
+irtrack_cli_test(NAME simulate_rejects_negative_fov EXIT 2
+  SCENARIO ${IRTRACK_CLI_DATA}/negative_fov.yaml
+  STDERR "negative_fov\\.yaml:63: satellites\\[1\\]\\.camera\\.fov_deg\\[0\\]: must be in \\[0\\.0001, 179\\], got -2\\.0")
+irtrack_cli_test(NAME simulate_rejects_satellite_below_ground EXIT 2
+  SCENARIO ${IRTRACK_CLI_DATA}/satellite_below_ground.yaml
+  STDERR "satellite_below_ground\\.yaml:46: satellites\\[0\\]\\.altitude_m: must be in \\[100000, [0-9e+]+\\], got -500\\.0")
+irtrack_cli_test(NAME simulate_rejects_malformed_yaml EXIT 2
+  SCENARIO ${IRTRACK_CLI_DATA}/malformed.yaml
+  STDERR "malformed\\.yaml:5[12]: malformed YAML")
+irtrack_cli_test(NAME simulate_rejects_missing_file EXIT 2
+  SCENARIO ${IRTRACK_CLI_DATA}/does_not_exist.yaml
+  STDERR "does_not_exist\\.yaml: cannot open")
+
+# An existing --out is refused and left as it was.
+irtrack_cli_test(NAME simulate_refuses_existing_out EXIT nonzero EXISTING_OUT
+  SCENARIO ${PROJECT_SOURCE_DIR}/data/scenarios/paper.yaml
+  STDERR "simulate_refuses_existing_out: output directory already exists")
+
+# The reference scenario: the summary and every file of the dataset.
+irtrack_cli_test(NAME simulate_paper EXIT 0
+  SCENARIO ${PROJECT_SOURCE_DIR}/data/scenarios/paper.yaml
+  STDOUT "ground range +[0-9.]+ km.*apogee +[0-9.]+ km.*burn-out +t = [0-9.]+ s.*impact +t = [0-9.]+ s.*camera sat1: [0-9]+ frames at 10 Hz, target visible in 100\\.0 % of frames, [0-9]+ m/px.*camera sat2: [0-9]+ frames at 10 Hz, target visible in 100\\.0 % of frames"
+  FILES "truth/trajectory.csv|truth/events.yaml|cameras.yaml|sat1/track.csv|sat2/track.csv")
+
+# A camera that never sees the target is not an error, but said plainly.
+irtrack_cli_test(NAME simulate_reports_camera_that_never_sees EXIT 0
+  SCENARIO ${IRTRACK_CLI_DATA}/pointed_away.yaml
+  STDOUT "camera sat1: [^\n]*target visible in 100\\.0 %.*camera sat2: [^\n]*NEVER SEES THE TARGET"
+  FILES "cameras.yaml|sat2/track.csv")
