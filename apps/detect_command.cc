@@ -1,0 +1,109 @@
+// SPDX-License-Identifier: MIT
+// irtrack detect DATASET_DIR            (a dataset written by irtrack render)
+// irtrack detect --frames DIR --out DIR (frames from anywhere; camera from
+//                --camera-yaml FILE or from --frame-rate-hz, --psf-sigma-px, ...)
+// irtrack score DATASET_DIR
+#include "apps/detect_command.h"
+
+#include <iostream>
+#include <memory>
+
+#include "core/error.h"
+#include "detect/dataset_io.h"
+#include "detect/scoring.h"
+
+namespace irtrack::apps {
+
+void AddDetectCommands(CLI::App& app) {
+  struct DetectArgs {
+    std::string dataset;
+    std::string frames;
+    std::string out;
+    std::string camera_yaml;
+    std::string format = "auto";
+    std::vector<std::string> cameras;
+    int threads = 0;
+    bool quiet = false;
+    double threshold_snr = detect::DetectOptions{}.threshold_snr;
+    double psf_sigma_px = 0.0;
+    double gain_e_per_dn = 0.0;
+    double frame_rate_hz = 0.0;
+    double first_frame_s = 0.0;
+    double saturation_dn = 65535.0;
+    bool fit_sigma = false;
+  };
+  auto a = std::make_shared<DetectArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "detect", "Find subpixel centroids in every frame, link them into tracks and find the burn-out");
+  cmd->add_option("dataset", a->dataset, "dataset directory written by irtrack render");
+  cmd->add_option("--frames", a->frames, "a plain directory of 16-bit <frame>.png/.fits instead");
+  cmd->add_option("--out", a->out, "output directory for --frames (default: the frames directory)");
+  cmd->add_option("--camera-yaml", a->camera_yaml, "camera description YAML for --frames");
+  cmd->add_option("--frame-rate-hz", a->frame_rate_hz, "frame rate for --frames without a YAML");
+  cmd->add_option("--first-frame-s", a->first_frame_s, "time of frame 0 for --frames [s]");
+  cmd->add_option("--saturation-dn", a->saturation_dn, "saturation level for --frames [DN]");
+  cmd->add_option("--psf-sigma-px", a->psf_sigma_px, "PSF sigma [px] (overrides the camera's)");
+  cmd->add_option("--gain-e-per-dn", a->gain_e_per_dn, "gain [e-/DN] (overrides the camera's)");
+  cmd->add_option("--threshold-snr", a->threshold_snr, "matched-filter detection threshold [sigma]");
+  cmd->add_flag("--fit-sigma", a->fit_sigma, "fit the PSF sigma too");
+  cmd->add_option("--format", a->format, "frame files to read: auto, png or fits");
+  cmd->add_option("--camera", a->cameras, "only these camera ids");
+  cmd->add_option("--threads", a->threads, "worker threads (0 = all cores)");
+  cmd->add_flag("--quiet", a->quiet, "no progress bar");
+  cmd->callback([a]() {
+    detect::DetectRunOptions options;
+    options.detect.threshold_snr = a->threshold_snr;
+    options.detect.fit.fit_sigma = a->fit_sigma;
+    options.format = detect::ParseFrameFormat(a->format);
+    options.threads = a->threads;
+    options.quiet = a->quiet;
+    options.psf_sigma_px = a->psf_sigma_px;
+    options.gain_e_per_dn = a->gain_e_per_dn;
+    options.cameras = a->cameras;
+    if (!a->frames.empty()) {
+      detect::CameraDescription camera;
+      if (!a->camera_yaml.empty()) {
+        camera = detect::LoadCameraYaml(a->camera_yaml);
+      } else {
+        if (!(a->frame_rate_hz > 0.0)) {
+          throw ConfigError("--frames without --camera-yaml needs --frame-rate-hz > 0");
+        }
+        const auto files = detect::ListFrames(a->frames, options.format);
+        const cv::Mat1w first = detect::ReadFrame(files.front().path).image;
+        camera.id = "camera";
+        camera.width_px = first.cols;
+        camera.height_px = first.rows;
+        camera.frame_rate_hz = a->frame_rate_hz;
+        camera.first_frame_s = a->first_frame_s;
+        camera.saturation_dn = a->saturation_dn;
+      }
+      const std::string out = a->out.empty() ? a->frames : a->out;
+      std::cout << detect::FormatSummary(
+                       detect::DetectFrameDirectory(a->frames, camera, out, options))
+                << "\nwrote " << out << "/{detections.csv,tracks.csv,burnout.yaml}\n";
+      return;
+    }
+    if (a->dataset.empty()) throw ConfigError("detect: give DATASET_DIR or --frames DIR");
+    for (const auto& s : detect::DetectDataset(a->dataset, options)) {
+      std::cout << detect::FormatSummary(s) << "\n";
+    }
+  });
+
+  struct ScoreArgs {
+    std::string dataset;
+    double gate_px = detect::ScoreOptions{}.match_gate_px;
+  };
+  auto s = std::make_shared<ScoreArgs>();
+  CLI::App* score = app.add_subcommand(
+      "score", "Score detections, tracks and burn-out against the truth; writes detection_report.yaml");
+  score->add_option("dataset", s->dataset, "dataset directory (after irtrack detect)")->required();
+  score->add_option("--gate-px", s->gate_px, "match gate [px]");
+  score->callback([s]() {
+    detect::ScoreOptions options;
+    options.match_gate_px = s->gate_px;
+    std::cout << detect::ScoreAndWriteReport(s->dataset, options);
+    std::cout << "wrote " << s->dataset << "/detection_report.yaml\n";
+  });
+}
+
+}  // namespace irtrack::apps

@@ -1,0 +1,21 @@
+# SPDX-License-Identifier: MIT
+# irtrack_detect: background, matched filter, PSF-fit centroids, tracks,
+# burn-out from the signature, dataset IO and scoring. Depends on core,
+# OpenCV, Ceres and cfitsio only: never on sim/ or render/ (the detector sees
+# pixels and a static camera description, never the truth).
+irtrack_add_library(NAME irtrack_detect
+  SRCS
+    background.cc
+    burnout.cc
+    centroid_detector.cc
+    cramer_rao.cc
+    dataset_io.cc
+    frame_io.cc
+    psf_fit.cc
+    scoring.cc
+    tracker.cc
+  DEPS irtrack_core opencv_core opencv_imgproc opencv_imgcodecs Ceres::ceres Eigen3::Eigen
+       PkgConfig::CFITSIO Threads::Threads)
+# The hot loops carry "#pragma omp simd reduction" so float sums vectorize;
+# this enables only that pragma (no OpenMP runtime).
+target_compile_options(irtrack_detect PRIVATE -fopenmp-simd)

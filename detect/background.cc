@@ -1,0 +1,356 @@
+// SPDX-License-Identifier: MIT
+#include "detect/background.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "core/config_reader.h"
+#include "core/error.h"
+
+namespace irtrack::detect {
+
+namespace {
+
+// Size of the subset whose median and MAD start the clipping: a 7 x 7 grid
+// gives the scale to ~15 %; each clipping pass then shrinks the error of a
+// truncation-corrected rms several-fold, so clip_iterations = 2 converges
+// to well below the 2 % statistical error of a cell.
+constexpr int kStartSubsetSize = 49;
+// MAD of a unit Gaussian: Phi^-1(3/4).
+constexpr double kMadToSigma = 1.482602218505602;
+// Smallest cell that still gives a usable noise estimate.
+constexpr int kMinCellPx = 8;
+constexpr int kMaxCellPx = 4096;
+
+void CheckRange(const char* name, double value, double min, double max) {
+  if (!(std::isfinite(value) && value >= min && value <= max)) {
+    throw ConfigError(std::string("detect options: ") + name + " = " + FormatNumber(value) +
+                      " is outside [" + FormatNumber(min) + ", " + FormatNumber(max) + "]");
+  }
+}
+
+// Cell boundaries along one axis: n cells of about cell_px, the remainder
+// spread over them so no cell is less than half a cell.
+std::vector<int> CellEdges(int size_px, int cell_px) {
+  const int n = std::max(1, static_cast<int>(std::lround(static_cast<double>(size_px) / cell_px)));
+  std::vector<int> edges(n + 1);
+  for (int i = 0; i <= n; ++i) {
+    edges[i] = static_cast<int>((static_cast<long long>(i) * size_px) / n);
+  }
+  return edges;
+}
+
+// Median filter of a small grid, edge cells use the available neighbours.
+void MedianFilterGrid(std::vector<float>* values, int nx, int ny, int width,
+                      std::vector<float>* scratch) {
+  if (width <= 1) return;
+  const int half = width / 2;
+  std::vector<float> out(values->size());
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      scratch->clear();
+      for (int dj = -half; dj <= half; ++dj) {
+        for (int di = -half; di <= half; ++di) {
+          const int jj = j + dj;
+          const int ii = i + di;
+          if (jj < 0 || jj >= ny || ii < 0 || ii >= nx) continue;
+          scratch->push_back((*values)[jj * nx + ii]);
+        }
+      }
+      auto mid = scratch->begin() + scratch->size() / 2;
+      std::nth_element(scratch->begin(), mid, scratch->end());
+      out[j * nx + i] = *mid;
+    }
+  }
+  *values = std::move(out);
+}
+
+
+__attribute__((target_clones("avx2", "default"))) void AccumulateRow(const std::uint16_t* in,
+                                                                       int width, float* acc) {
+  for (int x = 0; x < width; ++x) acc[x] += static_cast<float>(in[x]);
+}
+
+// out[k] = scale * (sum of in[k * group .. k * group + group - 1]).
+__attribute__((target_clones("avx2", "default"))) void SumGroups(const float* in, int count,
+                                                                   int group, float scale,
+                                                                   float* out) {
+  if (group == 4) {
+    for (int k = 0; k < count; ++k) {
+      out[k] = scale * ((in[4 * k] + in[4 * k + 1]) + (in[4 * k + 2] + in[4 * k + 3]));
+    }
+    return;
+  }
+  for (int k = 0; k < count; ++k) {
+    float sum = 0.0f;
+    for (int j = 0; j < group; ++j) sum += in[k * group + j];
+    out[k] = scale * sum;
+  }
+}
+
+struct ClipSums {
+  double sum = 0.0;
+  double sum2 = 0.0;
+  double count = 0.0;
+};
+
+// Sums of (s - centre) and its square over the values of one row segment
+// within centre +- half_range. Float sums of a row segment (a few hundred
+// values of offsets below a few thousand DN) lose nothing that matters; the
+// simd reduction lets the compiler reorder them (-fopenmp-simd).
+__attribute__((target_clones("avx2", "default"))) void AccumulateClipped(
+    const float* row, int n, float centre, float half_range, ClipSums* sums) {
+  float s1 = 0.0f, s2 = 0.0f, c = 0.0f;
+#pragma omp simd reduction(+ : s1, s2, c)
+  for (int x = 0; x < n; ++x) {
+    const float d = row[x] - centre;
+    const float keep = static_cast<float>((d >= -half_range) & (d <= half_range));
+    s1 += d * keep;
+    s2 += d * d * keep;
+    c += keep;
+  }
+  sums->sum += s1;
+  sums->sum2 += s2;
+  sums->count += c;
+}
+
+// The same for adjacent pixels of a 16-bit row.
+__attribute__((target_clones("avx2", "default"))) void AccumulateClippedPixelDifferences(
+    const std::uint16_t* row, int n, float centre, float half_range, ClipSums* sums) {
+  float s1 = 0.0f, s2 = 0.0f, c = 0.0f;
+#pragma omp simd reduction(+ : s1, s2, c)
+  for (int x = 0; x < n - 1; ++x) {
+    const float d = static_cast<float>(row[x + 1]) - static_cast<float>(row[x]) - centre;
+    const float keep = static_cast<float>((d >= -half_range) & (d <= half_range));
+    s1 += d * keep;
+    s2 += d * d * keep;
+    c += keep;
+  }
+  sums->sum += s1;
+  sums->sum2 += s2;
+  sums->count += c;
+}
+
+// Kappa-sigma clipped mean and (truncation-corrected) standard deviation of
+// the samples `accumulate` visits, started from a median and MAD.
+template <typename Accumulate>
+void ClippedStats(double centre, double scale, int iterations, double clip, double std_ratio,
+                  Accumulate accumulate, double* mean, double* sigma) {
+  *sigma = scale;
+  for (int pass = 0; pass <= iterations; ++pass) {
+    ClipSums sums;
+    accumulate(static_cast<float>(centre), static_cast<float>(clip * scale), &sums);
+    if (sums.count < 2.0) break;
+    const double mean_offset = sums.sum / sums.count;
+    const double var = std::max(0.0, sums.sum2 / sums.count - mean_offset * mean_offset);
+    centre += mean_offset;
+    // Each pass's rms is that of a Gaussian truncated at +-clip of the
+    // previous scale; dividing by the truncation ratio unbiases it.
+    *sigma = std::sqrt(var * sums.count / (sums.count - 1.0)) / std_ratio;
+    scale = std::max(*sigma, kQuantizationNoiseDn);
+  }
+  *mean = centre;
+}
+
+// Median and MAD-sigma of a small buffer (reordered).
+void MedianAndScale(std::vector<float>* values, double* median, double* scale) {
+  auto mid = values->begin() + values->size() / 2;
+  std::nth_element(values->begin(), mid, values->end());
+  *median = *mid;
+  for (float& v : *values) v = std::fabs(v - static_cast<float>(*median));
+  std::nth_element(values->begin(), mid, values->end());
+  *scale = std::max(kMadToSigma * *mid, kQuantizationNoiseDn);
+}
+
+}  // namespace
+
+double TruncatedGaussianStdRatio(double k) {
+  const double phi = std::exp(-0.5 * k * k) / std::sqrt(2.0 * std::numbers::pi);
+  const double mass = std::erf(k / std::numbers::sqrt2);  // 2 Phi(k) - 1
+  return std::sqrt(1.0 - 2.0 * k * phi / mass);
+}
+
+void BackgroundOptions::Validate() const {
+  CheckRange("background.cell_px", cell_px, kMinCellPx, kMaxCellPx);
+  CheckRange("background.bin_px", bin_px, 1, cell_px / 4);
+  CheckRange("background.sample_step_px", sample_step_px, 1, cell_px / 2);
+  CheckRange("background.clip_sigma", clip_sigma, 1.5, 10.0);
+  CheckRange("background.clip_iterations", clip_iterations, 0, 10);
+  CheckRange("background.median_filter_cells", median_filter_cells, 1, 9);
+  if (median_filter_cells % 2 == 0) {
+    throw ConfigError("detect options: background.median_filter_cells = " +
+                      std::to_string(median_filter_cells) + " must be odd");
+  }
+}
+
+void BackgroundMesh::Bracket(const std::vector<float>& centres, double x, int* i0, int* i1,
+                             float* f) {
+  const int n = static_cast<int>(centres.size());
+  if (n == 1 || x <= centres.front()) {
+    *i0 = *i1 = 0;
+    *f = 0.0f;
+    return;
+  }
+  if (x >= centres.back()) {
+    *i0 = *i1 = n - 1;
+    *f = 0.0f;
+    return;
+  }
+  int i = static_cast<int>(std::upper_bound(centres.begin(), centres.end(), x) - centres.begin());
+  *i0 = i - 1;
+  *i1 = i;
+  *f = static_cast<float>((x - centres[i - 1]) / (centres[i] - centres[i - 1]));
+}
+
+double BackgroundMesh::Interpolate(const std::vector<float>& values, double u_px,
+                                   double v_px) const {
+  int x0, x1, y0, y1;
+  float fx, fy;
+  Bracket(node_x_px_, u_px, &x0, &x1, &fx);
+  Bracket(node_y_px_, v_px, &y0, &y1, &fy);
+  const double top = (1.0 - fx) * values[y0 * cells_x_ + x0] + fx * values[y0 * cells_x_ + x1];
+  const double bottom = (1.0 - fx) * values[y1 * cells_x_ + x0] + fx * values[y1 * cells_x_ + x1];
+  return (1.0 - fy) * top + fy * bottom;
+}
+
+double BackgroundMesh::LevelAt(double u_px, double v_px) const {
+  return Interpolate(level_dn_, u_px, v_px);
+}
+
+double BackgroundMesh::NoiseAt(double u_px, double v_px) const {
+  return Interpolate(noise_dn_, u_px, v_px);
+}
+
+void BinMeans(const cv::Mat1w& frame, int bin_px, cv::Mat1f* means, std::vector<float>* scratch) {
+  const int bw = (frame.cols + bin_px - 1) / bin_px;
+  const int bh = (frame.rows + bin_px - 1) / bin_px;
+  means->create(bh, bw);
+  scratch->assign(frame.cols, 0.0f);
+  float* acc = scratch->data();
+  const int full = frame.cols / bin_px;  // bins with all bin_px columns
+  for (int by = 0; by < bh; ++by) {
+    const int y0 = by * bin_px;
+    const int y1 = std::min(frame.rows, y0 + bin_px);
+    std::fill(scratch->begin(), scratch->end(), 0.0f);
+    for (int y = y0; y < y1; ++y) AccumulateRow(frame[y], frame.cols, acc);
+    float* out = (*means)[by];
+    const float inv_area = 1.0f / static_cast<float>(bin_px * (y1 - y0));
+    SumGroups(acc, full, bin_px, inv_area, out);
+    for (int bx = full; bx < bw; ++bx) {
+      const int x0 = bx * bin_px;
+      const int x1 = std::min(frame.cols, x0 + bin_px);
+      float sum = 0.0f;
+      for (int x = x0; x < x1; ++x) sum += acc[x];
+      out[bx] = sum / static_cast<float>((x1 - x0) * (y1 - y0));
+    }
+  }
+}
+
+void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, int bin_px,
+                                const BackgroundOptions& options, BackgroundMesh* mesh) {
+  IRTRACK_CHECK(mesh != nullptr);
+  if (bins.empty() || frame.empty()) throw InputError("background estimation: empty frame");
+  const int width_px = frame.cols;
+  const int height_px = frame.rows;
+  const int bw = bins.cols;
+  const int bh = bins.rows;
+  const int cell_bins = std::max(1, options.cell_px / bin_px);
+  if (mesh->edge_x_px_.empty() || mesh->edge_x_px_.back() != width_px ||
+      mesh->edge_y_px_.back() != height_px || mesh->bin_px_ != bin_px) {
+    mesh->bin_px_ = bin_px;
+    mesh->edge_x_bins_ = CellEdges(bw, cell_bins);
+    mesh->edge_y_bins_ = CellEdges(bh, cell_bins);
+    mesh->cells_x_ = static_cast<int>(mesh->edge_x_bins_.size()) - 1;
+    mesh->cells_y_ = static_cast<int>(mesh->edge_y_bins_.size()) - 1;
+    mesh->edge_x_px_.resize(mesh->cells_x_ + 1);
+    mesh->edge_y_px_.resize(mesh->cells_y_ + 1);
+    for (int i = 0; i <= mesh->cells_x_; ++i) {
+      mesh->edge_x_px_[i] = std::min(width_px, mesh->edge_x_bins_[i] * bin_px);
+    }
+    for (int j = 0; j <= mesh->cells_y_; ++j) {
+      mesh->edge_y_px_[j] = std::min(height_px, mesh->edge_y_bins_[j] * bin_px);
+    }
+    mesh->node_x_px_.resize(mesh->cells_x_);
+    mesh->node_y_px_.resize(mesh->cells_y_);
+    // Centre of a cell spanning pixels [a, b): (a + b - 1) / 2.
+    for (int i = 0; i < mesh->cells_x_; ++i) {
+      mesh->node_x_px_[i] = 0.5f * (mesh->edge_x_px_[i] + mesh->edge_x_px_[i + 1] - 1);
+    }
+    for (int j = 0; j < mesh->cells_y_; ++j) {
+      mesh->node_y_px_[j] = 0.5f * (mesh->edge_y_px_[j] + mesh->edge_y_px_[j + 1] - 1);
+    }
+  }
+  const int nx = mesh->cells_x_;
+  const int ny = mesh->cells_y_;
+  mesh->level_dn_.assign(nx * ny, 0.0f);
+  mesh->noise_dn_.assign(nx * ny, 0.0f);
+  const double clip = options.clip_sigma;
+  const double std_ratio = TruncatedGaussianStdRatio(clip);
+  std::vector<float>& subset = mesh->scratch_;
+  std::vector<float>& differences = mesh->scratch2_;
+  const int grid = std::max(1, static_cast<int>(std::sqrt(double(kStartSubsetSize))));
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const int bx0 = mesh->edge_x_bins_[i], bx1 = mesh->edge_x_bins_[i + 1];
+      const int by0 = mesh->edge_y_bins_[j], by1 = mesh->edge_y_bins_[j + 1];
+      const int cw = bx1 - bx0, ch = by1 - by0;
+      // Median and MAD of an evenly spread subset start the clipping.
+      subset.clear();
+      for (int a = 0; a < grid; ++a) {
+        const int y = by0 + (2 * a + 1) * ch / (2 * grid);
+        for (int b = 0; b < grid; ++b) subset.push_back(bins(y, bx0 + (2 * b + 1) * cw / (2 * grid)));
+      }
+      double start, start_scale, centre, spread;
+      MedianAndScale(&subset, &start, &start_scale);
+      ClippedStats(start, start_scale, options.clip_iterations, clip, std_ratio,
+                   [&](float c, float half, ClipSums* sums) {
+                     for (int y = by0; y < by1; ++y) AccumulateClipped(bins[y] + bx0, cw, c, half, sums);
+                   },
+                   &centre, &spread);
+      // Noise from the differences of horizontally adjacent pixels on every
+      // sample_step_px-th row of the cell (1024 per 64 px cell: 2.2 % rms).
+      const int x0 = mesh->edge_x_px_[i], x1 = mesh->edge_x_px_[i + 1];
+      const int y0 = mesh->edge_y_px_[j], y1 = mesh->edge_y_px_[j + 1];
+      const int step = options.sample_step_px;
+      double sigma = spread * bin_px;  // fallback: the spread of the bin means
+      if (x1 - x0 >= 2) {
+        differences.clear();
+        const int rows = std::max(1, (y1 - y0) / step);
+        for (int a = 0; a < grid; ++a) {
+          const int y = y0 + std::min(rows - 1, (2 * a + 1) * rows / (2 * grid)) * step;
+          for (int b = 0; b < grid; ++b) {
+            const int x = x0 + (2 * b + 1) * (x1 - x0 - 1) / (2 * grid);
+            differences.push_back(static_cast<float>(frame(y, x + 1)) -
+                                  static_cast<float>(frame(y, x)));
+          }
+        }
+        double d_start, d_scale, d_mean, d_sigma;
+        MedianAndScale(&differences, &d_start, &d_scale);
+        ClippedStats(d_start, d_scale, options.clip_iterations, clip, std_ratio,
+                     [&](float c, float half, ClipSums* sums) {
+                       for (int y = y0 + step / 2; y < y1; y += step) {
+                         AccumulateClippedPixelDifferences(frame[y] + x0, x1 - x0, c, half, sums);
+                       }
+                     },
+                     &d_mean, &d_sigma);
+        sigma = d_sigma / std::numbers::sqrt2;
+      }
+      mesh->level_dn_[j * nx + i] = static_cast<float>(centre);
+      mesh->noise_dn_[j * nx + i] = static_cast<float>(std::max(sigma, kQuantizationNoiseDn));
+    }
+  }
+  MedianFilterGrid(&mesh->level_dn_, nx, ny, options.median_filter_cells, &subset);
+  MedianFilterGrid(&mesh->noise_dn_, nx, ny, options.median_filter_cells, &subset);
+}
+
+void EstimateBackground(const cv::Mat1w& frame, const BackgroundOptions& options,
+                        BackgroundMesh* mesh) {
+  if (frame.empty()) throw InputError("background estimation: empty frame");
+  IRTRACK_CHECK(mesh != nullptr);
+  BinMeans(frame, options.bin_px, &mesh->bins_, &mesh->scratch_);
+  EstimateBackgroundFromBins(frame, mesh->bins_, options.bin_px, options, mesh);
+}
+
+}  // namespace irtrack::detect

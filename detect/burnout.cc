@@ -1,0 +1,165 @@
+// SPDX-License-Identifier: MIT
+#include "detect/burnout.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/config_reader.h"
+#include "core/error.h"
+
+namespace irtrack::detect {
+
+namespace {
+
+const double kSqrt12 = std::sqrt(12.0);
+// MAD of a unit Gaussian: Phi^-1(3/4).
+constexpr double kMadToSigma = 1.482602218505602;
+
+void CheckRange(const char* name, double value, double min, double max) {
+  if (!(std::isfinite(value) && value >= min && value <= max)) {
+    throw ConfigError(std::string("burnout options: ") + name + " = " + FormatNumber(value) +
+                      " is outside [" + FormatNumber(min) + ", " + FormatNumber(max) + "]");
+  }
+}
+
+}  // namespace
+
+void BurnoutOptions::Validate() const {
+  CheckRange("min_drop_log10", min_drop_log10, 0.01, 20.0);
+  CheckRange("min_samples_each_side", min_samples_each_side, 1, 100000);
+  CheckRange("max_join_gap_s", max_join_gap_s, 0.0, 1e6);
+  CheckRange("max_join_distance_px", max_join_distance_px, 0.0, 1e6);
+  CheckRange("knee_sigma", knee_sigma, 0.0, 1e3);
+  CheckRange("knee_min_drop_log10", knee_min_drop_log10, 0.0, 10.0);
+}
+
+BurnoutEstimate EstimateBurnoutFromSeries(const std::vector<Detection>& series,
+                                          const BurnoutOptions& options) {
+  options.Validate();
+  std::vector<const Detection*> s;
+  std::vector<double> y;
+  for (const Detection& d : series) {
+    if (d.flux_e > 0.0 && std::isfinite(d.flux_e)) {
+      s.push_back(&d);
+      y.push_back(std::log10(d.flux_e));
+    }
+  }
+  BurnoutEstimate best;
+  const int n = static_cast<int>(s.size());
+  const int m = options.min_samples_each_side;
+  if (n >= 2 * m) {
+    // Prefix sums give each split's two means and sum of squares in O(1).
+    std::vector<double> c1(n + 1, 0.0), c2(n + 1, 0.0);
+    for (int i = 0; i < n; ++i) {
+      c1[i + 1] = c1[i] + y[i];
+      c2[i + 1] = c2[i] + y[i] * y[i];
+    }
+    double best_sse = std::numeric_limits<double>::infinity();
+    int best_k = -1;
+    for (int k = m; k <= n - m; ++k) {  // split before sample k
+      const double n1 = k, n2 = n - k;
+      const double m1 = c1[k] / n1, m2 = (c1[n] - c1[k]) / n2;
+      const double sse = (c2[k] - n1 * m1 * m1) + (c2[n] - c2[k] - n2 * m2 * m2);
+      if (m1 - m2 >= options.min_drop_log10 && sse < best_sse) {
+        best_sse = sse;
+        best_k = k;
+      }
+    }
+    if (best_k > 0) {
+      const double m1 = c1[best_k] / best_k;
+      const double m2 = (c1[n] - c1[best_k]) / (n - best_k);
+      // Reassign samples near the step to the nearer level, so one partly
+      // exposed frame does not shift it.
+      int k = best_k;
+      while (k > 1 && std::fabs(y[k - 1] - m2) < std::fabs(y[k - 1] - m1)) --k;
+      while (k < n - 1 && std::fabs(y[k] - m1) < std::fabs(y[k] - m2)) ++k;
+      // The plume does not vanish at once: it decays over seconds. The
+      // burn-out is where the flux first leaves the boost level for good:
+      // walk back from the step while samples stay below the boost band
+      // (median - max(knee_sigma * MAD scatter, knee_min_drop_log10)).
+      std::vector<double> before(y.begin(), y.begin() + k);
+      std::nth_element(before.begin(), before.begin() + before.size() / 2, before.end());
+      const double level = before[before.size() / 2];
+      for (double& b : before) b = std::fabs(b - level);
+      std::nth_element(before.begin(), before.begin() + before.size() / 2, before.end());
+      const double scatter = kMadToSigma * before[before.size() / 2];
+      const double band = std::max(options.knee_sigma * scatter, options.knee_min_drop_log10);
+      while (k > 1 && y[k - 1] < level - band) --k;
+      const double t_before = s[k - 1]->t_s;
+      const double t_after = s[k]->t_s;
+      best.found = true;
+      best.method = "log_flux_step";
+      best.t_s = 0.5 * (t_before + t_after);
+      best.sigma_s = (t_after - t_before) / kSqrt12;
+      best.drop_log10 = m1 - m2;
+      best.level_before_log10_e = m1;
+      best.level_after_log10_e = m2;
+      best.last_bright_frame = s[k - 1]->frame_index;
+      best.first_dim_frame = s[k]->frame_index;
+    }
+  }
+  return best;
+}
+
+BurnoutEstimate EstimateBurnout(const std::vector<Track>& tracks, const BurnoutOptions& options) {
+  options.Validate();
+  BurnoutEstimate none;
+  if (tracks.empty()) return none;
+  // The brightest track.
+  size_t bright = 0;
+  double peak = -1.0;
+  for (size_t i = 0; i < tracks.size(); ++i) {
+    for (const Detection& d : tracks[i].detections) {
+      if (d.flux_e > peak) {
+        peak = d.flux_e;
+        bright = i;
+      }
+    }
+  }
+  std::vector<Detection> series = tracks[bright].detections;
+  std::vector<int> ids = {tracks[bright].track_id};
+  // Join later tracks that continue it.
+  std::vector<char> used(tracks.size(), 0);
+  used[bright] = 1;
+  for (bool joined = true; joined;) {
+    joined = false;
+    const Detection& end = series.back();
+    size_t pick = tracks.size();
+    double pick_t = std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < tracks.size(); ++i) {
+      if (used[i] || tracks[i].detections.empty()) continue;
+      const Detection& start = tracks[i].detections.front();
+      const double gap = start.t_s - end.t_s;
+      if (gap <= 0.0 || gap > options.max_join_gap_s) continue;
+      if ((start.pixel - end.pixel).norm() > options.max_join_distance_px) continue;
+      if (start.t_s < pick_t) {
+        pick_t = start.t_s;
+        pick = i;
+      }
+    }
+    if (pick < tracks.size()) {
+      used[pick] = 1;
+      series.insert(series.end(), tracks[pick].detections.begin(), tracks[pick].detections.end());
+      ids.push_back(tracks[pick].track_id);
+      joined = true;
+    }
+  }
+  BurnoutEstimate estimate = EstimateBurnoutFromSeries(series, options);
+  if (!estimate.found && series.size() >= 2) {
+    // No drop: the end of the series, half a (median) sample step later.
+    std::vector<double> steps;
+    for (size_t i = 1; i < series.size(); ++i) steps.push_back(series[i].t_s - series[i - 1].t_s);
+    std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+    const double step = steps[steps.size() / 2];
+    estimate.found = true;
+    estimate.method = "track_end";
+    estimate.t_s = series.back().t_s + 0.5 * step;
+    estimate.sigma_s = step / kSqrt12;
+    estimate.last_bright_frame = series.back().frame_index;
+  }
+  estimate.track_ids = ids;
+  return estimate;
+}
+
+}  // namespace irtrack::detect

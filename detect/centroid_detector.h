@@ -1,0 +1,170 @@
+// SPDX-License-Identifier: MIT
+// Point-source detection and subpixel centroids in one frame.
+//
+// Steps, all on the frame's 16-bit counts (DN):
+//  1. Noise mesh (detect/background.h): the per-pixel noise N [DN].
+//  2. PSF-matched filter: the frame convolved with the pixel-integrated
+//     Gaussian k (separable, half-width r = matched_filter_radius_sigma *
+//     sigma), made zero-sum by subtracting sum(k) times a local background:
+//     the mean over an annulus of local_background_bin_px bins (a ring of
+//     local_background_ring_bins bins outside a box that clears the kernel),
+//     interpolated bilinearly between bin centres. A locally linear
+//     background cancels and only its curvature over the annulus (~30 px)
+//     remains; near the frame edges the annulus shrinks symmetrically and
+//     the noise term grows with it. In SNR units
+//     snr = (k' * d) / (N sqrt(sum k'^2)). For a source centred on a pixel
+//     this is within a few % of the SNR of the optimal flux estimate; on a
+//     pixel corner it loses up to ~25 % at sigma 0.5 px, less at larger
+//     sigma, hence threshold_snr below min_snr. The filter, the threshold and
+//     the mask are one pass over the frame (rows in a ring buffer) that
+//     writes the SNR image; its measured spread per mesh cell (robust, >= 1)
+//     then scales the threshold (calibrate_snr), so clutter the annulus
+//     leaves and noise the pixel model misses do not become detections.
+//  3. Connected components (cv::connectedComponentsWithStats, 8-connected)
+//     of the mask, only in the bands of rows that hold a hit; in each, the
+//     local maxima of the filtered SNR, split into separate sources when the
+//     filtered SNR dips between them by deblend_min_dip_snr (flag: blended;
+//     each then fits only the pixels nearer to it than to its neighbours).
+//  4. For each source, a PSF fit with Ceres (detect/psf_fit.h) in a window of
+//     +-fit_half_width_sigma * sigma, relative to the annulus background
+//     (with a prior of its uncertainty on the fitted residual background),
+//     started from a windowed centroid, in electrons (DN times
+//     gain_e_per_dn; without a gain the counts are taken as electrons), with
+//     the covariance of the fit. Saturated pixels are left out (flag). A
+//     source much wider than the PSF (a boost-phase plume: bad chi2 and a
+//     footprint rms width above extended_width_ratio * sigma) gets the
+//     background-subtracted intensity centroid of its footprint instead,
+//     flagged extended. Detections whose fitted SNR is below min_snr are
+//     dropped.
+//
+// Output: Detections with u, v [px] in the pixel convention of DESIGN.md,
+// covariance [px^2], flux [e-] and snr = flux / its standard deviation;
+// sorted by decreasing flux. The detector never sees the truth.
+// Frames must be at least ~32 x 32 px (the local-background annulus).
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "core/detection.h"
+#include "detect/background.h"
+#include "detect/psf_fit.h"
+
+namespace irtrack::detect {
+
+// Detect-only flag bit, next to those of core/detection.h: the source is
+// resolved (much wider than the PSF, e.g. the boost plume), so its position
+// is the intensity centroid of the footprint, not a PSF fit.
+inline constexpr std::uint32_t kFlagExtended = 1u << 4;
+
+// What the detector knows about a frame: its identity and the static sensor
+// description, never the truth.
+struct FrameInfo {
+  std::string camera_id;
+  long long frame_index = 0;
+  double t_s = 0.0;              // [s] mid-exposure time since the epoch
+  double psf_sigma_px = 0.0;     // [px] Gaussian PSF sigma, > 0
+  double gain_e_per_dn = 0.0;    // [e-/DN]; 0 = unknown, counts taken as electrons
+  double saturation_dn = 65535;  // [DN] a pixel at or above this is saturated
+};
+
+struct DetectOptions {
+  BackgroundOptions background;
+  double matched_filter_radius_sigma = 2.5;  // [PSF sigma] filter half-width
+  int local_background_bin_px = 2;    // [px] bin size of the local background
+  int local_background_ring_bins = 1; // [bins] annulus width of the local background
+  // Two thresholds: the matched filter, sampled at pixel centres, loses up
+  // to ~25 % of a source's SNR at a pixel corner (sigma 0.5 px), so it is
+  // set below the fitted-SNR cut, which does not depend on the pixel phase.
+  double threshold_snr = 4.5;         // [sigma] matched-filter detection threshold
+  // Scale the threshold by the measured spread of the filtered SNR in each
+  // mesh cell (when above 1): residual clutter does not become detections.
+  bool calibrate_snr = true;
+  double min_snr = 5.2;               // [sigma] fitted flux / its sigma to keep a detection
+  double deblend_min_dip_snr = 3.0;   // [sigma] dip between two peaks to split them
+  double deblend_min_dip_fraction = 0.1;  // and at least this fraction of the fainter peak
+  double fit_half_width_sigma = 3.0;  // [PSF sigma] fit window half-width
+  int min_fit_half_width_px = 2;      // [px] the window is at least 2*this+1 wide
+  PsfFitOptions fit;
+  // Tie the fit's residual background to the annulus mean with its own
+  // uncertainty (noise / sqrt(annulus pixels)); false leaves it free.
+  bool background_prior = true;
+  // A source is extended when the fit's chi2 per degree of freedom exceeds
+  // this and its footprint's rms width exceeds extended_width_ratio * sigma.
+  double extended_chi2_per_dof = 4.0;
+  double extended_width_ratio = 1.5;
+  // Added in quadrature to the noise-only covariance of a footprint
+  // (extended or saturated) centroid: its systematic error [px].
+  double footprint_sigma_floor_px = 0.3;
+  // Sharp artefacts (hot pixels, cosmic rays): a peak whose four neighbours
+  // hold less than any subpixel position of the PSF allows, by more than
+  // this many sigma of their noise, is dropped before the fit (0: keep all).
+  double sharp_reject_sigma = 5.0;
+  int max_sources_per_frame = 64;     // brightest kept when a frame has more
+
+  // Throws ConfigError naming the field when a value is out of range.
+  void Validate() const;
+};
+
+// A detector with its scratch buffers, reused from frame to frame (one per
+// thread). Not thread-safe; DetectCentroids() makes a temporary one.
+class CentroidDetector {
+ public:
+  explicit CentroidDetector(const DetectOptions& options);
+
+  // Throws InputError if the frame is empty or psf_sigma_px is not positive.
+  std::vector<Detection> Detect(const cv::Mat1w& frame, const FrameInfo& info);
+
+  // The background mesh of the last frame (for tests and diagnostics).
+  const BackgroundMesh& background() const { return mesh_; }
+  // Number of sources handed to the fit in the last frame.
+  int last_source_count() const { return last_source_count_; }
+
+ private:
+  struct Peak {
+    int x = 0;
+    int y = 0;
+    float snr = 0.0f;
+    int component = 0;
+    bool blended = false;
+  };
+  void MatchedFilterAndThreshold(const cv::Mat1w& frame, double sigma_px);
+  void FindPeaks();
+  void CalibrateSnr();
+  bool Measure(const cv::Mat1w& frame, const FrameInfo& info, const Peak& peak,
+               Detection* detection);
+  double AnnulusLevelAt(double u_px, double v_px) const;  // [DN]
+  double MinNeighbourRatio(double sigma_px);
+
+  DetectOptions options_;
+  BackgroundMesh mesh_;
+  std::vector<float> kernel_;      // 1-D matched filter taps
+  cv::Mat1b mask_;                 // threshold mask
+  cv::Mat1f snr_;                  // filtered SNR (model units) of the whole frame
+  std::vector<unsigned char> row_hit_;
+  std::vector<float> ring_;        // row-filtered rows, (2r+1) x width
+  std::vector<float> column_out_;
+  std::vector<float> noise_row_, calibration_row_;
+  std::vector<float> calibration_;  // per mesh cell, >= 1
+  std::vector<float> background_row_, inflation_row_, bin_rows_, noise_rows_, bin_scratch_;
+  cv::Mat1f bin_means_, annulus_, inflation_;
+  cv::Mat1d bin_integral_;
+  std::vector<int> bin_index_;
+  std::vector<float> bin_weight_;
+  cv::Mat labels_, stats_, centroids_;
+  std::vector<Peak> peaks_;
+  std::vector<const Peak*> neighbours_;
+  PsfWindow window_;
+  int last_source_count_ = 0;
+  double annulus_px_ = 1.0;  // pixels in the full annulus
+  double neighbour_ratio_ = 0.0;
+  double neighbour_ratio_sigma_px_ = -1.0;
+  int bin_px_ = 1;
+};
+
+// Convenience: one frame with a temporary detector.
+std::vector<Detection> DetectCentroids(const cv::Mat1w& frame, const FrameInfo& info,
+                                       const DetectOptions& options);
+
+}  // namespace irtrack::detect

@@ -1,0 +1,232 @@
+// SPDX-License-Identifier: MIT
+#include "detect/frame_io.h"
+
+#include <fitsio.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <charconv>
+#include <limits>
+#include <map>
+
+#include "core/error.h"
+
+namespace irtrack::detect {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kMax16 = 65535;
+
+std::string FitsMessage(int status) {
+  char text[FLEN_STATUS] = {0};
+  fits_get_errstatus(status, text);
+  return std::string(text) + " (cfitsio status " + std::to_string(status) + ")";
+}
+
+// Closes the file on every path out.
+class FitsFile {
+ public:
+  FitsFile() = default;
+  ~FitsFile() {
+    if (file_ != nullptr) {
+      int status = 0;
+      fits_close_file(file_, &status);
+    }
+  }
+  FitsFile(const FitsFile&) = delete;
+  FitsFile& operator=(const FitsFile&) = delete;
+  fitsfile** out() { return &file_; }
+  fitsfile* get() { return file_; }
+
+ private:
+  fitsfile* file_ = nullptr;
+};
+
+std::string ExtensionLower(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+bool IsFitsExtension(const std::string& ext) {
+  return ext == ".fits" || ext == ".fit" || ext == ".fts";
+}
+
+}  // namespace
+
+cv::Mat1w ReadPng16(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
+    throw InputError(path.string() + ": cannot read frame: no such file");
+  }
+  const cv::Mat image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  if (image.empty()) {
+    throw InputError(path.string() +
+                     ": cannot decode the image (corrupt or truncated PNG, or not an image)");
+  }
+  if (image.channels() != 1) {
+    throw InputError(path.string() + ": expected a 1-channel (grayscale) 16-bit image, got " +
+                     std::to_string(image.channels()) + " channels");
+  }
+  if (image.depth() != CV_16U) {
+    throw InputError(path.string() + ": expected 16-bit pixels, got " +
+                     (image.depth() == CV_8U ? std::string("8-bit") : "depth code " + std::to_string(image.depth())));
+  }
+  return cv::Mat1w(image);
+}
+
+LoadedFrame ReadFits(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
+    throw InputError(path.string() + ": cannot read frame: no such file");
+  }
+  FitsFile file;
+  int status = 0;
+  // "[0]" would be parsed as an extension name; open the path as is.
+  if (fits_open_diskfile(file.out(), path.c_str(), READONLY, &status)) {
+    throw InputError(path.string() + ": cannot open as FITS: " + FitsMessage(status));
+  }
+  int bitpix = 0, naxis = 0;
+  long naxes[3] = {0, 0, 0};
+  if (fits_get_img_param(file.get(), 3, &bitpix, &naxis, naxes, &status)) {
+    throw InputError(path.string() + ": bad FITS image header: " + FitsMessage(status));
+  }
+  if (naxis != 2 || naxes[0] <= 0 || naxes[1] <= 0) {
+    throw InputError(path.string() + ": expected a 2-D FITS image, got NAXIS = " +
+                     std::to_string(naxis));
+  }
+  int equiv = 0;
+  fits_get_img_equivtype(file.get(), &equiv, &status);
+  if (!(equiv == USHORT_IMG || equiv == LONG_IMG || equiv == SHORT_IMG || equiv == ULONG_IMG)) {
+    throw InputError(path.string() + ": expected 16-bit unsigned (BITPIX 16, BZERO 32768) or "
+                     "32-bit integer pixels, got BITPIX = " + std::to_string(bitpix));
+  }
+  const int width = static_cast<int>(naxes[0]);
+  const int height = static_cast<int>(naxes[1]);
+  LoadedFrame frame;
+  frame.image.create(height, width);
+  const long long n = static_cast<long long>(width) * height;
+  long first[2] = {1, 1};
+  int any_null = 0;
+  if (equiv == USHORT_IMG) {
+    if (fits_read_pix(file.get(), TUSHORT, first, n, nullptr, frame.image.ptr<std::uint16_t>(),
+                      &any_null, &status)) {
+      throw InputError(path.string() + ": cannot read the pixels (truncated file?): " +
+                       FitsMessage(status));
+    }
+  } else {
+    std::vector<long long> values(n);
+    if (fits_read_pix(file.get(), TLONGLONG, first, n, nullptr, values.data(), &any_null,
+                      &status)) {
+      throw InputError(path.string() + ": cannot read the pixels (truncated file?): " +
+                       FitsMessage(status));
+    }
+    for (long long i = 0; i < n; ++i) {
+      if (values[i] < 0 || values[i] > kMax16) {
+        throw InputError(path.string() + ": pixel value " + std::to_string(values[i]) +
+                         " is outside the 16-bit range 0..65535");
+      }
+      frame.image.ptr<std::uint16_t>()[i] = static_cast<std::uint16_t>(values[i]);
+    }
+  }
+  double t_s = 0.0;
+  int key_status = 0;
+  if (fits_read_key(file.get(), TDOUBLE, "T_S", &t_s, nullptr, &key_status) == 0) {
+    if (!std::isfinite(t_s)) throw InputError(path.string() + ": header T_S is not finite");
+    frame.t_s = t_s;
+  }
+  return frame;
+}
+
+LoadedFrame ReadFrame(const fs::path& path) {
+  const std::string ext = ExtensionLower(path);
+  if (IsFitsExtension(ext)) return ReadFits(path);
+  if (ext == ".png") return LoadedFrame{ReadPng16(path), std::nullopt};
+  throw InputError(path.string() + ": unknown frame format (expected .png or .fits)");
+}
+
+void WriteFits16(const fs::path& path, const cv::Mat1w& image, std::optional<double> t_s,
+                 const std::string& camera_id, std::optional<long long> frame_index) {
+  std::error_code ec;
+  fs::remove(path, ec);
+  FitsFile file;
+  int status = 0;
+  if (fits_create_diskfile(file.out(), path.c_str(), &status)) {
+    throw InputError(path.string() + ": cannot create FITS file: " + FitsMessage(status));
+  }
+  long naxes[2] = {image.cols, image.rows};
+  fits_create_img(file.get(), USHORT_IMG, 2, naxes, &status);
+  if (t_s) {
+    double t = *t_s;
+    fits_write_key(file.get(), TDOUBLE, "T_S", &t, "mid-exposure time since epoch [s]", &status);
+  }
+  if (!camera_id.empty()) {
+    fits_write_key(file.get(), TSTRING, "CAMERA", const_cast<char*>(camera_id.c_str()),
+                   "camera id", &status);
+  }
+  if (frame_index) {
+    long long f = *frame_index;
+    fits_write_key(file.get(), TLONGLONG, "FRAME", &f, "frame index", &status);
+  }
+  cv::Mat1w contiguous = image.isContinuous() ? image : image.clone();
+  long first[2] = {1, 1};
+  fits_write_pix(file.get(), TUSHORT, first, static_cast<long long>(image.cols) * image.rows,
+                 contiguous.ptr<std::uint16_t>(), &status);
+  if (status) throw InputError(path.string() + ": cannot write FITS file: " + FitsMessage(status));
+}
+
+FrameFormat ParseFrameFormat(const std::string& name) {
+  if (name == "auto") return FrameFormat::kAuto;
+  if (name == "png") return FrameFormat::kPng;
+  if (name == "fits") return FrameFormat::kFits;
+  throw ConfigError("--format: must be one of {auto, png, fits}, got '" + name + "'");
+}
+
+std::vector<FrameFile> ListFrames(const fs::path& dir, FrameFormat format) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    throw InputError(dir.string() + ": frame directory does not exist");
+  }
+  std::map<long long, fs::path> png, fits;
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir, ec)) {
+    if (!entry.is_regular_file()) continue;
+    const std::string ext = ExtensionLower(entry.path());
+    const std::string stem = entry.path().stem().string();
+    long long index = 0;
+    const auto [end, err] = std::from_chars(stem.data(), stem.data() + stem.size(), index);
+    if (err != std::errc() || end != stem.data() + stem.size() || index < 0) continue;
+    if (ext == ".png") png[index] = entry.path();
+    if (IsFitsExtension(ext)) fits[index] = entry.path();
+  }
+  std::map<long long, fs::path> chosen;
+  if (format == FrameFormat::kPng) chosen = png;
+  if (format == FrameFormat::kFits) chosen = fits;
+  if (format == FrameFormat::kAuto) {
+    chosen = png;
+    for (const auto& [index, path] : fits) chosen[index] = path;
+  }
+  if (chosen.empty()) {
+    throw InputError(dir.string() + ": no frame files (<frame>.png or <frame>.fits)" +
+                     (format == FrameFormat::kAuto ? std::string() : " of the requested format"));
+  }
+  std::vector<FrameFile> frames;
+  for (const auto& [index, path] : chosen) frames.push_back({index, path});
+  return frames;
+}
+
+std::vector<long long> MissingFrames(const std::vector<FrameFile>& frames) {
+  std::vector<long long> missing;
+  if (frames.size() < 2) return missing;
+  long long step = std::numeric_limits<long long>::max();
+  for (size_t i = 1; i < frames.size(); ++i) step = std::min(step, frames[i].index - frames[i - 1].index);
+  for (size_t i = 1; i < frames.size(); ++i) {
+    for (long long f = frames[i - 1].index + step; f < frames[i].index; f += step) {
+      missing.push_back(f);
+    }
+  }
+  return missing;
+}
+
+}  // namespace irtrack::detect

@@ -1,0 +1,62 @@
+// SPDX-License-Identifier: MIT
+// Reading and writing single frames: 16-bit grayscale PNG and FITS.
+//
+// PNG: read with cv::imread(IMREAD_UNCHANGED); anything but one channel of
+// 16-bit depth (8-bit, colour, 16-bit colour) is an InputError naming the
+// file, as is a file OpenCV cannot decode (corrupt or truncated).
+// FITS (cfitsio): the primary HDU must be a 2-D image of BITPIX 16 (with
+// BZERO 32768, i.e. unsigned 16-bit) or BITPIX 32 with values in 0..65535;
+// the header key T_S (mid-exposure time [s]) is returned when present.
+// Pixel (x, y) of the array is u = x, v = y in both formats (FITS's first
+// row is stored first; no flip), the pixel convention of DESIGN.md.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace irtrack::detect {
+
+struct LoadedFrame {
+  cv::Mat1w image;
+  std::optional<double> t_s;  // [s] from a FITS header's T_S
+};
+
+// Throws InputError naming the file on any problem.
+cv::Mat1w ReadPng16(const std::filesystem::path& path);
+LoadedFrame ReadFits(const std::filesystem::path& path);
+// By extension (.png, .fits, .fit, .fts).
+LoadedFrame ReadFrame(const std::filesystem::path& path);
+
+// Writes a 16-bit FITS image (BITPIX 16, BZERO 32768) with optional header
+// keys T_S, CAMERA and FRAME. Overwrites. Throws InputError on failure.
+void WriteFits16(const std::filesystem::path& path, const cv::Mat1w& image,
+                 std::optional<double> t_s = std::nullopt, const std::string& camera_id = "",
+                 std::optional<long long> frame_index = std::nullopt);
+
+// One frame file of a sequence.
+struct FrameFile {
+  long long index = 0;
+  std::filesystem::path path;
+};
+
+// Which files of a directory make the sequence.
+enum class FrameFormat { kAuto, kPng, kFits };
+FrameFormat ParseFrameFormat(const std::string& name);  // "auto", "png", "fits"
+
+// The frames of `dir`: files named <integer>.png / .fits (any zero padding),
+// sorted by index. With kAuto, FITS is preferred where both exist (it is
+// faster to read and carries T_S). Throws InputError if `dir` is not a
+// directory or holds no frame; a name that is not an integer is ignored.
+std::vector<FrameFile> ListFrames(const std::filesystem::path& dir, FrameFormat format);
+
+// Indices missing from a sequence: its step is the smallest difference
+// between consecutive indices (1 normally, N for a dataset rendered
+// "--every N"), and every index on that grid between the first and the last
+// that has no file is missing.
+std::vector<long long> MissingFrames(const std::vector<FrameFile>& frames);
+
+}  // namespace irtrack::detect

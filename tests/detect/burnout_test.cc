@@ -1,0 +1,97 @@
+// SPDX-License-Identifier: MIT
+#include "detect/burnout.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace irtrack::detect {
+namespace {
+
+constexpr double kFrameRateHz = 10.0;
+
+// A plume signature: bright and slowly varying during boost, three decades
+// dimmer after burn-out (between frames), 10 % log-normal scintillation.
+std::vector<Detection> Signature(int frames, double burnout_s, std::mt19937_64& rng,
+                                 double drop_decades = 3.0) {
+  std::normal_distribution<double> jitter(0.0, 0.1);
+  std::vector<Detection> out;
+  for (int f = 0; f < frames; ++f) {
+    Detection d;
+    d.frame_index = f;
+    d.t_s = 100.0 + f / kFrameRateHz;
+    const double level = d.t_s < burnout_s ? 6.0 + 0.2 * std::sin(0.05 * f) : 6.0 - drop_decades;
+    d.flux_e = std::pow(10.0, level + jitter(rng) / std::log(10.0));
+    d.pixel = Eigen::Vector2d(100 + 0.2 * f, 50);
+    out.push_back(d);
+  }
+  return out;
+}
+
+TEST(Burnout, RecoveredWithinTwoFrames) {
+  std::mt19937_64 rng(1);
+  for (const double burnout_s : {112.34, 127.0, 140.96}) {
+    const auto series = Signature(600, burnout_s, rng);
+    const BurnoutEstimate b = EstimateBurnoutFromSeries(series, BurnoutOptions{});
+    ASSERT_TRUE(b.found);
+    EXPECT_EQ(b.method, "log_flux_step");
+    EXPECT_LT(std::fabs(b.t_s - burnout_s), 2.0 / kFrameRateHz) << burnout_s;
+    // The step is between two frames: sigma = spacing / sqrt(12).
+    EXPECT_NEAR(b.sigma_s, 0.1 / std::sqrt(12.0), 1e-9);
+    EXPECT_NEAR(b.drop_log10, 3.0, 0.1);
+    EXPECT_EQ(b.first_dim_frame, b.last_bright_frame + 1);
+  }
+}
+
+TEST(Burnout, GapAtTheStepWidensTheUncertainty) {
+  std::mt19937_64 rng(2);
+  auto series = Signature(400, 120.0, rng);
+  // Frames 195..204 are missing: the step is somewhere in the gap.
+  series.erase(series.begin() + 195, series.begin() + 205);
+  const BurnoutEstimate b = EstimateBurnoutFromSeries(series, BurnoutOptions{});
+  ASSERT_TRUE(b.found);
+  EXPECT_NEAR(b.sigma_s, 1.1 / std::sqrt(12.0), 1e-9);
+  EXPECT_LT(std::fabs(b.t_s - 120.0), 1.1 / 2);
+}
+
+TEST(Burnout, NoDropIsNotABurnout) {
+  std::mt19937_64 rng(3);
+  const auto series = Signature(300, 1e9, rng);  // never burns out
+  EXPECT_FALSE(EstimateBurnoutFromSeries(series, BurnoutOptions{}).found);
+  // A drop smaller than min_drop_log10 neither.
+  const auto small = Signature(300, 115.0, rng, 0.5);
+  EXPECT_FALSE(EstimateBurnoutFromSeries(small, BurnoutOptions{}).found);
+}
+
+TEST(Burnout, JoinsTheTrackThatContinuesAfterTheJump) {
+  std::mt19937_64 rng(4);
+  const auto series = Signature(400, 120.0, rng);
+  // The plume's track ends at burn-out; the body's starts 3 px away.
+  Track plume{1, "cam", {series.begin(), series.begin() + 200}};
+  Track body{2, "cam", {series.begin() + 203, series.end()}};
+  for (auto& d : body.detections) d.pixel += Eigen::Vector2d(3.0, 0.0);
+  Track other{3, "cam", {series.begin(), series.begin() + 50}};
+  for (auto& d : other.detections) {
+    d.pixel += Eigen::Vector2d(500.0, 0.0);
+    d.flux_e *= 1e-3;
+  }
+  const BurnoutEstimate b = EstimateBurnout({plume, body, other}, BurnoutOptions{});
+  ASSERT_TRUE(b.found);
+  EXPECT_EQ(b.track_ids, (std::vector<int>{1, 2}));
+  EXPECT_LT(std::fabs(b.t_s - 120.0), 0.2);
+}
+
+TEST(Burnout, DarkBodyEndsTheTrack) {
+  std::mt19937_64 rng(5);
+  const auto series = Signature(200, 1e9, rng);
+  Track plume{1, "cam", series};
+  const BurnoutEstimate b = EstimateBurnout({plume}, BurnoutOptions{});
+  ASSERT_TRUE(b.found);
+  EXPECT_EQ(b.method, "track_end");
+  EXPECT_NEAR(b.t_s, series.back().t_s + 0.05, 1e-9);
+  EXPECT_FALSE(EstimateBurnout({}, BurnoutOptions{}).found);
+}
+
+}  // namespace
+}  // namespace irtrack::detect

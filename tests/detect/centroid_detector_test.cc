@@ -1,0 +1,342 @@
+// SPDX-License-Identifier: MIT
+#include "detect/centroid_detector.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "core/error.h"
+#include "detect/cramer_rao.h"
+#include "tests/detect/synthetic_frame.h"
+
+namespace irtrack::detect {
+namespace {
+
+using testing::FluxForSnr;
+using testing::NoiseModelOf;
+using testing::RenderSyntheticFrame;
+using testing::SyntheticFrameSpec;
+
+FrameInfo InfoFor(const SyntheticFrameSpec& spec) {
+  FrameInfo info;
+  info.camera_id = "test";
+  info.psf_sigma_px = spec.psf_sigma_px;
+  info.gain_e_per_dn = spec.gain_e_per_dn;
+  info.saturation_dn = std::ldexp(1.0, spec.adc_bits) - 1.0;
+  return info;
+}
+
+const Detection* Nearest(const std::vector<Detection>& dets, const Eigen::Vector2d& p,
+                         double gate_px) {
+  const Detection* best = nullptr;
+  for (const Detection& d : dets) {
+    if ((d.pixel - p).norm() > gate_px) continue;
+    if (best == nullptr || (d.pixel - p).norm() < (best->pixel - p).norm()) best = &d;
+  }
+  return best;
+}
+
+struct CaseResult {
+  double rms_px = 0, crlb_px = 0, nees = 0;
+  double max_abs_bias_px = 0;  // over the subpixel offsets
+  double max_bias_se_px = 0;   // standard error of those biases
+  int missed = 0;
+};
+
+// Point source of CRLB-SNR `snr` on a grid of subpixel offsets, kTrials
+// noisy frames per offset, through the whole detector.
+CaseResult RunCase(double sigma_px, double snr, int trials, std::mt19937_64& rng) {
+  const double offsets[] = {0.0, 0.125, 0.25, 0.375, 0.5};
+  SyntheticFrameSpec spec;
+  spec.width_px = 32;
+  spec.height_px = 32;
+  spec.psf_sigma_px = sigma_px;
+  const double flux = FluxForSnr(spec, snr);
+  CentroidDetector detector(DetectOptions{});
+  double suu = 0, svv = 0, crlb = 0, nees = 0;
+  int n = 0;
+  CaseResult r;
+  for (double ou : offsets) {
+    for (double ov : offsets) {
+      const Eigen::Vector2d truth(15.0 + ou, 16.0 + ov);
+      spec.sources = {{truth.x(), truth.y(), flux}};
+      const CentroidBound bound = PointSourceCramerRao(truth.x(), truth.y(), NoiseModelOf(spec, flux));
+      double bu = 0, bv = 0;
+      int m = 0;
+      for (int t = 0; t < trials; ++t) {
+        const auto dets = detector.Detect(RenderSyntheticFrame(spec, rng), InfoFor(spec));
+        const Detection* d = Nearest(dets, truth, 3.0);
+        if (d == nullptr) {
+          ++r.missed;
+          continue;
+        }
+        const Eigen::Vector2d e = d->pixel - truth;
+        suu += e.x() * e.x();
+        svv += e.y() * e.y();
+        crlb += 0.5 * (bound.sigma_u_px * bound.sigma_u_px + bound.sigma_v_px * bound.sigma_v_px);
+        nees += 0.5 * e.dot(d->pixel_covariance.inverse() * e);
+        bu += e.x();
+        bv += e.y();
+        ++n;
+        ++m;
+      }
+      r.max_abs_bias_px = std::max({r.max_abs_bias_px, std::fabs(bu / m), std::fabs(bv / m)});
+      r.max_bias_se_px = std::max(r.max_bias_se_px, std::max(bound.sigma_u_px, bound.sigma_v_px) /
+                                                        std::sqrt(double(m)));
+    }
+  }
+  r.rms_px = std::sqrt(0.5 * (suu + svv) / n);
+  r.crlb_px = std::sqrt(crlb / n);
+  r.nees = nees / n;
+  return r;
+}
+
+// Goal of issue 4: RMS <= 1.15 CRLB for SNR >= 10 and PSF sigma 0.5-1.5 px,
+// with honest covariances. 25 offsets x 16 frames per case: the ratio's
+// standard error is ~2.5 %, so the 1.15 bound has ~5 sigma of room for an
+// estimator at the bound, and one 20 % worse fails.
+TEST(CentroidDetector, ReachesCramerRaoBoundOverSubpixelGrid) {
+  std::mt19937_64 rng(20240501);
+  for (const double sigma : {0.5, 1.0, 1.5}) {
+    for (const double snr : {10.0, 20.0, 50.0, 100.0}) {
+      const CaseResult r = RunCase(sigma, snr, 16, rng);
+      SCOPED_TRACE(::testing::Message() << "sigma " << sigma << " px, snr " << snr);
+      std::printf("sigma %.1f px snr %5.1f: rms %.4f px crlb %.4f px ratio %.3f "
+                  "max|bias| %.4f px (se %.4f) nees %.3f\n",
+                  sigma, snr, r.rms_px, r.crlb_px, r.rms_px / r.crlb_px, r.max_abs_bias_px,
+                  r.max_bias_se_px, r.nees);
+      EXPECT_EQ(r.missed, 0);
+      EXPECT_LE(r.rms_px / r.crlb_px, 1.15) << "rms " << r.rms_px << " crlb " << r.crlb_px;
+      // Covariance honest: mean normalized error 1 +- 4 sigma of its own
+      // noise (sqrt(1/n) for a chi-square with 2 dof per sample, n = 400).
+      EXPECT_NEAR(r.nees, 1.0, 0.2);
+      // Per-offset bias within 0.02 px plus 3 standard errors of the mean.
+      EXPECT_LT(r.max_abs_bias_px, 0.02 + 3.0 * r.max_bias_se_px);
+    }
+  }
+}
+
+// The bias goal at SNR 10 needs many frames per offset to resolve 0.02 px:
+// 700 frames at the offsets where pixel phase bias is largest, giving a
+// standard error of 0.0055 px at sigma 1 px.
+TEST(CentroidDetector, BiasBelowTwoHundredthsPixelAtSnr10) {
+  std::mt19937_64 rng(77);
+  SyntheticFrameSpec spec;
+  spec.width_px = 32;  // the smallest frame whose local-background annulus fits
+  spec.height_px = 32;
+  spec.psf_sigma_px = 1.0;
+  const double flux = FluxForSnr(spec, 10.0);
+  CentroidDetector detector(DetectOptions{});
+  for (const double offset : {0.25, 0.375}) {
+    const Eigen::Vector2d truth(15.0 + offset, 16.0 + offset);
+    spec.sources = {{truth.x(), truth.y(), flux}};
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    int n = 0;
+    for (int t = 0; t < 700; ++t) {
+      const auto dets = detector.Detect(RenderSyntheticFrame(spec, rng), InfoFor(spec));
+      const Detection* d = Nearest(dets, truth, 3.0);
+      ASSERT_NE(d, nullptr);
+      sum += d->pixel - truth;
+      ++n;
+    }
+    const Eigen::Vector2d bias = sum / n;
+    std::printf("snr 10 sigma 1 offset %.3f: bias (%.4f, %.4f) px over %d frames\n", offset,
+                bias.x(), bias.y(), n);
+    EXPECT_LT(std::fabs(bias.x()), 0.02) << "offset " << offset;
+    EXPECT_LT(std::fabs(bias.y()), 0.02) << "offset " << offset;
+  }
+}
+
+// Goal of issue 4: Pd >= 0.99 at SNR 8 with < 1e-6 false alarms per pixel.
+// 500 frames put the 0.99 goal at ~2 sigma of binomial noise below the
+// measured Pd (0.997 at sigma 1 px); the false alarms of 8 empty 512 x 512
+// frames (2.1 million pixels, ~0.5 expected) must stay under 5, which a
+// rate 3 times the goal would exceed.
+TEST(CentroidDetector, DetectionProbabilityAndFalseAlarms) {
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  SyntheticFrameSpec spec;
+  spec.width_px = 32;
+  spec.height_px = 32;
+  const double flux = FluxForSnr(spec, 8.0);
+  CentroidDetector detector(DetectOptions{});
+  int detected = 0;
+  constexpr int kFrames = 500;
+  for (int t = 0; t < kFrames; ++t) {
+    const Eigen::Vector2d truth(15.0 + unit(rng), 15.0 + unit(rng));
+    spec.sources = {{truth.x(), truth.y(), flux}};
+    detected += Nearest(detector.Detect(RenderSyntheticFrame(spec, rng), InfoFor(spec)), truth,
+                        2.0) != nullptr;
+  }
+  const double pd = double(detected) / kFrames;
+  std::printf("Pd at SNR 8, sigma 1 px: %.4f\n", pd);
+  EXPECT_GE(pd, 0.985);
+  spec.width_px = 512;
+  spec.height_px = 512;
+  spec.sources.clear();
+  long long false_alarms = 0;
+  for (int f = 0; f < 8; ++f) {
+    false_alarms += static_cast<long long>(
+        detector.Detect(RenderSyntheticFrame(spec, rng), InfoFor(spec)).size());
+  }
+  std::printf("false alarms: %lld in %d pixels\n", false_alarms, 8 * 512 * 512);
+  EXPECT_LT(false_alarms, 5);
+}
+
+// A noiseless frame is fitted exactly (the model is the renderer's).
+TEST(CentroidDetector, NoiselessFrameIsExact) {
+  std::mt19937_64 rng(1);
+  SyntheticFrameSpec spec;
+  spec.noise = false;
+  spec.gain_e_per_dn = 1.0;  // quantization of 1 e- is negligible against 1e5 e-
+  for (const double sigma : {0.5, 1.0, 1.5}) {
+    spec.psf_sigma_px = sigma;
+    spec.sources = {{30.3, 33.71, 1e5}};
+    const auto dets = DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {});
+    ASSERT_EQ(dets.size(), 1u) << sigma;
+    EXPECT_NEAR(dets[0].pixel.x(), 30.3, 2e-3) << sigma;
+    EXPECT_NEAR(dets[0].pixel.y(), 33.71, 2e-3) << sigma;
+    EXPECT_NEAR(dets[0].flux_e / 1e5, 1.0, 5e-3) << sigma;
+    EXPECT_EQ(dets[0].flags, 0u);
+  }
+}
+
+TEST(CentroidDetector, EmptyFrameGivesNoDetection) {
+  std::mt19937_64 rng(3);
+  SyntheticFrameSpec spec;
+  spec.width_px = 256;
+  spec.height_px = 256;
+  EXPECT_TRUE(DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {}).empty());
+  // A perfectly flat frame (no noise at all) too.
+  spec.noise = false;
+  EXPECT_TRUE(DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {}).empty());
+}
+
+// Smooth clutter much larger than the noise does not make detections: the
+// zero-sum filter cancels the local background. 10 % clutter on a 300 px
+// scale, 13 times the pixel noise.
+TEST(CentroidDetector, SmoothClutterMakesNoFalseAlarms) {
+  std::mt19937_64 rng(5);
+  SyntheticFrameSpec spec;
+  spec.width_px = 512;
+  spec.height_px = 384;
+  spec.background_e = 20000.0;
+  spec.clutter_e = 2000.0;
+  spec.clutter_scale_px = 300.0;
+  spec.sources = {{200.4, 100.6, FluxForSnr(spec, 15.0)}};
+  const auto dets = DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {});
+  ASSERT_EQ(dets.size(), 1u);
+  EXPECT_LT((dets[0].pixel - Eigen::Vector2d(200.4, 100.6)).norm(), 0.5);
+}
+
+TEST(CentroidDetector, FlagsSaturatedEdgeAndBlended) {
+  std::mt19937_64 rng(9);
+  SyntheticFrameSpec spec;
+  spec.width_px = 96;
+  spec.height_px = 64;
+  spec.full_well_e = 60000.0;
+  spec.sources = {{20.2, 30.4, 2e6},   // saturated core
+                  {1.3, 40.5, 2e5},    // at the left edge
+                  {60.0, 30.0, 1e5},   // a close pair
+                  {64.0, 30.5, 1e5}};
+  FrameInfo info = InfoFor(spec);
+  info.saturation_dn = spec.bias_dn + spec.full_well_e / spec.gain_e_per_dn;
+  const auto dets = DetectCentroids(RenderSyntheticFrame(spec, rng), info, {});
+  const Detection* sat = Nearest(dets, {20.2, 30.4}, 1.0);
+  const Detection* edge = Nearest(dets, {1.3, 40.5}, 1.0);
+  const Detection* a = Nearest(dets, {60.0, 30.0}, 1.0);
+  const Detection* b = Nearest(dets, {64.0, 30.5}, 1.0);
+  ASSERT_TRUE(sat && edge && a && b) << dets.size() << " detections";
+  EXPECT_TRUE(sat->flags & kFlagSaturated);
+  // With the saturated pixels left out the wings still place it.
+  EXPECT_LT((sat->pixel - Eigen::Vector2d(20.2, 30.4)).norm(), 0.1);
+  EXPECT_TRUE(edge->flags & kFlagNearEdge);
+  EXPECT_TRUE(a->flags & kFlagBlended);
+  EXPECT_TRUE(b->flags & kFlagBlended);
+  EXPECT_FALSE(sat->flags & kFlagBlended);
+}
+
+// A plume: an elongated blob, far wider than the PSF. It is one detection,
+// flagged extended, at its intensity centroid.
+TEST(CentroidDetector, ExtendedPlumeIsOneDetectionAtItsCentroid) {
+  std::mt19937_64 rng(11);
+  SyntheticFrameSpec spec;
+  spec.width_px = 96;
+  spec.height_px = 96;
+  double su = 0, sv = 0, s = 0;
+  for (int k = 0; k < 12; ++k) {
+    const double flux = 4e4 * std::exp(-0.25 * k);
+    const double u = 40.0 + 0.8 * k, v = 50.0 + 0.4 * k;
+    spec.sources.push_back({u, v, flux});
+    su += flux * u;
+    sv += flux * v;
+    s += flux;
+  }
+  const auto dets = DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {});
+  ASSERT_EQ(dets.size(), 1u);
+  EXPECT_TRUE(dets[0].flags & kFlagExtended);
+  EXPECT_NEAR(dets[0].pixel.x(), su / s, 0.1);
+  EXPECT_NEAR(dets[0].pixel.y(), sv / s, 0.1);
+  EXPECT_NEAR(dets[0].flux_e / s, 1.0, 0.05);
+}
+
+// A hot pixel as bright as a real source holds its light in one pixel: it is
+// rejected before the fit, the source is kept; with the test off both stay.
+TEST(CentroidDetector, RejectsHotPixels) {
+  std::mt19937_64 rng(17);
+  SyntheticFrameSpec spec;
+  spec.psf_sigma_px = 0.7;
+  spec.sources = {{20.3, 30.6, FluxForSnr(spec, 40.0)}};
+  spec.hot_pixels = {{45, 20, FluxForSnr(spec, 40.0)}};
+  const cv::Mat1w frame = RenderSyntheticFrame(spec, rng);
+  const auto dets = DetectCentroids(frame, InfoFor(spec), {});
+  ASSERT_EQ(dets.size(), 1u);
+  EXPECT_LT((dets[0].pixel - Eigen::Vector2d(20.3, 30.6)).norm(), 0.2);
+  DetectOptions keep;
+  keep.sharp_reject_sigma = 0.0;
+  EXPECT_EQ(DetectCentroids(frame, InfoFor(spec), keep).size(), 2u);
+}
+
+TEST(CentroidDetector, WorksWithoutAGain) {
+  std::mt19937_64 rng(13);
+  SyntheticFrameSpec spec;
+  spec.sources = {{30.6, 31.2, 5e4}};
+  FrameInfo info = InfoFor(spec);
+  info.gain_e_per_dn = 0.0;  // unknown: counts taken as electrons
+  const auto dets = DetectCentroids(RenderSyntheticFrame(spec, rng), info, {});
+  ASSERT_EQ(dets.size(), 1u);
+  EXPECT_LT((dets[0].pixel - Eigen::Vector2d(30.6, 31.2)).norm(), 0.1);
+  EXPECT_NEAR(dets[0].flux_e / (5e4 / spec.gain_e_per_dn), 1.0, 0.05);
+}
+
+TEST(DetectOptions, ValidateNamesTheField) {
+  DetectOptions options;
+  options.threshold_snr = std::nan("");
+  try {
+    options.Validate();
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(std::string(e.what()), ::testing::HasSubstr("threshold_snr"));
+  }
+  options = DetectOptions{};
+  options.background.median_filter_cells = 4;
+  EXPECT_THROW(options.Validate(), ConfigError);
+  options = DetectOptions{};
+  options.background.cell_px = 2;
+  EXPECT_THROW(CentroidDetector{options}, ConfigError);
+}
+
+TEST(CentroidDetector, RejectsBadFrameInfo) {
+  SyntheticFrameSpec spec;
+  std::mt19937_64 rng(1);
+  FrameInfo info = InfoFor(spec);
+  info.psf_sigma_px = 0.0;
+  EXPECT_THROW(DetectCentroids(RenderSyntheticFrame(spec, rng), info, {}), InputError);
+  EXPECT_THROW(DetectCentroids(cv::Mat1w(), InfoFor(spec), {}), InputError);
+}
+
+}  // namespace
+}  // namespace irtrack::detect
