@@ -83,7 +83,7 @@ render:
     plume_length_m: 2000.0            # e-folding length of the plume along -velocity (~2 px)
     plume_width_m: 500.0              # FWHM across the plume
     body_intensity_w_per_sr: 200.0    # hard body, every phase (ASSUMPTION above)
-    reentry_heating_m2_per_sr: 1.0e-3 # I_heat = k rho v^3 / 2 after cut-off (terminal phase)
+    reentry_heating_m2_per_sr: 1.0e-4 # I_heat = k rho v^3 / 2 after cut-off: ~1e3 W/sr at 50 km
   optics:
     aperture_diameter_m: 0.5
     transmission: 0.7

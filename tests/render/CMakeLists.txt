@@ -1,0 +1,94 @@
+# SPDX-License-Identifier: MIT
+# Tests of render/: unit and property tests (GoogleTest), CLI tests of
+# `irtrack render` (PASS_REGULAR_EXPRESSION), and the FITS check with astropy
+# (and SExtractor) when Python 3 with astropy is installed.
+add_library(irtrack_render_testing STATIC render_testing.cc)
+target_link_libraries(irtrack_render_testing PUBLIC irtrack_render irtrack_testutil)
+irtrack_set_common(irtrack_render_testing)
+
+foreach(name counter_rng noise psf clutter fixed_pattern radiometry render_config frame_renderer
+             fits_writer progress dataset_writer)
+  irtrack_add_test(NAME render/${name}_test SRCS ${name}_test.cc
+    DEPS irtrack_render irtrack_render_testing)
+endforeach()
+
+# Same bytes on every instruction set: the renderer built with its
+# multi-versioned kernels (this CPU's best) and built for baseline x86-64.
+get_target_property(render_sources irtrack_render SOURCES)
+list(TRANSFORM render_sources PREPEND ${PROJECT_SOURCE_DIR}/render/)
+add_library(irtrack_render_baseline STATIC ${render_sources})
+target_include_directories(irtrack_render_baseline PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(irtrack_render_baseline PUBLIC irtrack_core irtrack_sim opencv_core opencv_imgproc
+  opencv_imgcodecs PkgConfig::CFITSIO Threads::Threads yaml-cpp)
+target_compile_definitions(irtrack_render_baseline PRIVATE IRTRACK_NO_CLONES)
+target_compile_options(irtrack_render_baseline PRIVATE -ffp-contract=off -fno-math-errno)
+irtrack_set_common(irtrack_render_baseline)
+add_executable(render_frame_hash frame_hash_main.cc)
+target_link_libraries(render_frame_hash PRIVATE irtrack_render)
+add_executable(render_frame_hash_baseline frame_hash_main.cc)
+target_link_libraries(render_frame_hash_baseline PRIVATE irtrack_render_baseline)
+add_test(NAME render/same_bytes_on_every_isa
+  COMMAND ${CMAKE_COMMAND} -DA=$<TARGET_FILE:render_frame_hash> -DB=$<TARGET_FILE:render_frame_hash_baseline>
+          -DARG=${PROJECT_SOURCE_DIR}/data/scenarios/paper.yaml -P ${CMAKE_CURRENT_SOURCE_DIR}/compare_outputs.cmake)
+set_tests_properties(render/same_bytes_on_every_isa PROPERTIES LABELS unit)
+
+# CLI: a fresh output directory per CTest run (render/cli_setup empties it).
+set(cli_out ${CMAKE_CURRENT_BINARY_DIR}/cli)
+set(paper ${PROJECT_SOURCE_DIR}/data/scenarios/paper.yaml)
+add_test(NAME render/cli_setup COMMAND ${CMAKE_COMMAND} -E rm -rf ${cli_out})
+set_tests_properties(render/cli_setup PROPERTIES FIXTURES_SETUP render_cli LABELS cli)
+
+add_test(NAME render/cli_frames
+  COMMAND irtrack render ${paper} --out ${cli_out}/paper --frames 0:3 --format both)
+set_tests_properties(render/cli_frames PROPERTIES
+  FIXTURES_REQUIRED render_cli FIXTURES_SETUP render_cli_dataset LABELS cli
+  PASS_REGULAR_EXPRESSION "rendered 6 frames in [0-9.]+ s to ")
+
+add_test(NAME render/cli_existing_dir
+  COMMAND irtrack render ${paper} --out ${cli_out}/paper --frames 0:1)
+set_tests_properties(render/cli_existing_dir PROPERTIES
+  FIXTURES_REQUIRED render_cli_dataset LABELS cli
+  PASS_REGULAR_EXPRESSION "paper: output directory already exists")
+
+add_test(NAME render/cli_bad_psf_sigma
+  COMMAND irtrack render ${PROJECT_SOURCE_DIR}/tests/data/render/bad_psf_sigma.yaml
+          --out ${cli_out}/bad --frames 0:1)
+set_tests_properties(render/cli_bad_psf_sigma PROPERTIES
+  FIXTURES_REQUIRED render_cli LABELS cli
+  PASS_REGULAR_EXPRESSION "bad_psf_sigma\\.yaml:[0-9]+: render\\.optics\\.psf_sigma_px: must be in \\[0\\.05, 50\\], got 0")
+
+add_test(NAME render/cli_bad_frames
+  COMMAND irtrack render ${paper} --out ${cli_out}/bad --frames 3:x)
+set_tests_properties(render/cli_bad_frames PROPERTIES
+  FIXTURES_REQUIRED render_cli LABELS cli
+  PASS_REGULAR_EXPRESSION "--frames 3:x: 'x' is not a frame index")
+
+# The failed runs above left nothing (no bad/, no bad.partial-*).
+add_test(NAME render/cli_nothing_half_written
+  COMMAND ${CMAKE_COMMAND} -DDIR=${cli_out} -DPATTERN=bad* -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_absent.cmake)
+set_tests_properties(render/cli_nothing_half_written PROPERTIES
+  FIXTURES_REQUIRED render_cli LABELS cli
+  DEPENDS "render/cli_bad_psf_sigma;render/cli_bad_frames")
+
+# FITS vs PNG in Python (astropy; OpenCV's cv2 or a small PNG reader), and
+# SExtractor on the FITS frames when `source-extractor` is installed.
+find_package(Python3 COMPONENTS Interpreter QUIET)
+set(irtrack_astropy_python "")
+foreach(candidate ${Python3_EXECUTABLE} /usr/bin/python3)
+  if(candidate AND NOT irtrack_astropy_python)
+    execute_process(COMMAND ${candidate} -c "import astropy.io.fits, numpy"
+                    RESULT_VARIABLE rv OUTPUT_QUIET ERROR_QUIET)
+    if(rv EQUAL 0)
+      set(irtrack_astropy_python ${candidate})
+    endif()
+  endif()
+endforeach()
+if(irtrack_astropy_python)
+  add_test(NAME render/check_fits
+    COMMAND ${irtrack_astropy_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_fits.py ${cli_out}/paper)
+  set_tests_properties(render/check_fits PROPERTIES
+    FIXTURES_REQUIRED render_cli_dataset LABELS cli
+    PASS_REGULAR_EXPRESSION "check_fits: OK")
+else()
+  message(STATUS "render/check_fits not registered: no python3 with astropy (apt-get install python3-astropy)")
+endif()

@@ -1,0 +1,255 @@
+// SPDX-License-Identifier: MIT
+#include "render/dataset_writer.h"
+
+#include <fitsio.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <fstream>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/csv.h"
+#include "core/error.h"
+#include "core/output_dir.h"
+#include "sim/truth_io.h"
+#include "tests/render/render_testing.h"
+#include "tests/testutil/testutil.h"
+
+namespace irtrack::render {
+namespace {
+
+namespace fs = std::filesystem;
+using rendertest::Paper;
+
+// Two small cameras around the midcourse target, so a dataset takes
+// milliseconds.
+struct SmallDataset {
+  std::vector<sim::SatelliteCamera> cameras;
+  std::unique_ptr<FrameRenderer> renderer;
+  long long first = 0;
+};
+
+SmallDataset MakeSmall() {
+  const rendertest::Reference& ref = Paper();
+  SmallDataset s;
+  s.first = rendertest::MidcourseFrame(ref);
+  s.cameras = {rendertest::WindowAround(ref, 0, s.first, 80, 64, 0.25, 0.5),
+               rendertest::WindowAround(ref, 1, s.first, 80, 64, 0.75, 0.1)};
+  s.cameras[0].id = "sat1";
+  s.cameras[1].id = "sat2";
+  s.renderer = std::make_unique<FrameRenderer>(ref.config, ref.scenario, ref.truth, s.cameras);
+  return s;
+}
+
+cv::Mat1w ReadFits(const fs::path& path, std::map<std::string, double>* keys) {
+  int status = 0;
+  fitsfile* f = nullptr;
+  EXPECT_EQ(fits_open_file(&f, path.c_str(), READONLY, &status), 0) << path;
+  int bitpix = 0, naxis = 0;
+  long naxes[2] = {0, 0};
+  fits_get_img_param(f, 2, &bitpix, &naxis, naxes, &status);
+  EXPECT_EQ(bitpix, 16);
+  EXPECT_EQ(naxis, 2);
+  for (const char* key : {"BZERO", "T_S", "FRAME", "EXPTIME", "PSFSIG", "GAIN", "SAT_X", "CFE11", "FX", "CY"}) {
+    double v = 0.0;
+    int s = 0;
+    fits_read_key(f, TDOUBLE, key, &v, nullptr, &s);
+    EXPECT_EQ(s, 0) << key;
+    (*keys)[key] = v;
+  }
+  char camera[FLEN_VALUE] = {0};
+  fits_read_key(f, TSTRING, "CAMERA", camera, nullptr, &status);
+  (*keys)["CAMERA_IS_SAT1"] = std::string(camera) == "sat1" ? 1.0 : 0.0;
+  cv::Mat1w pixels(static_cast<int>(naxes[1]), static_cast<int>(naxes[0]));
+  int any_null = 0;
+  fits_read_img(f, TUSHORT, 1, static_cast<LONGLONG>(pixels.total()), nullptr, pixels.ptr<std::uint16_t>(),
+                &any_null, &status);
+  fits_close_file(f, &status);
+  EXPECT_EQ(status, 0);
+  return pixels;
+}
+
+TEST(WriteDataset, WritesTheLayoutAndPngEqualsFits) {
+  const SmallDataset s = MakeSmall();
+  testutil::TempDir tmp;
+  DatasetOptions options;
+  options.out_dir = tmp.path() / "ds";
+  options.write_fits = true;
+  options.first_frame = s.first;
+  options.end_frame = s.first + 4;
+  options.every = 2;
+  const DatasetSummary summary = WriteDataset(*s.renderer, options);
+  ASSERT_EQ(summary.cameras.size(), 2u);
+  EXPECT_EQ(summary.cameras[0].frames_written, 2);
+  for (const char* file : {"manifest.yaml", "cameras.yaml", "scenario.yaml", "truth/trajectory.csv",
+                           "truth/events.yaml", "sat1/track.csv", "sat1/truth.csv", "sat2/truth.csv"}) {
+    EXPECT_TRUE(fs::exists(options.out_dir / file)) << file;
+  }
+  char name[32];
+  std::snprintf(name, sizeof(name), "%06lld", s.first + 2);
+  const fs::path png = options.out_dir / "sat1" / "frames" / (std::string(name) + ".png");
+  const fs::path fits = options.out_dir / "sat1" / "frames" / (std::string(name) + ".fits");
+  ASSERT_TRUE(fs::exists(png));
+  ASSERT_TRUE(fs::exists(fits));
+  EXPECT_FALSE(fs::exists(options.out_dir / "sat1" / "frames" /
+                          (std::to_string(s.first + 1) + ".png")));  // every = 2
+  const cv::Mat png_pixels = cv::imread(png.string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(png_pixels.type(), CV_16UC1);
+  std::map<std::string, double> keys;
+  const cv::Mat1w fits_pixels = ReadFits(fits, &keys);
+  EXPECT_EQ(cv::countNonZero(png_pixels != fits_pixels), 0);
+  // And both equal a fresh render of the frame.
+  const Frame frame = s.renderer->Render(0, s.first + 2);
+  EXPECT_EQ(cv::countNonZero(png_pixels != frame.pixels), 0);
+  EXPECT_EQ(keys["BZERO"], 32768.0);
+  EXPECT_EQ(keys["T_S"], frame.t_s);
+  EXPECT_EQ(keys["FRAME"], static_cast<double>(s.first + 2));
+  EXPECT_EQ(keys["EXPTIME"], Paper().config.detector.integration_time_s);
+  EXPECT_EQ(keys["PSFSIG"], Paper().config.optics.psf_sigma_px);
+  EXPECT_EQ(keys["SAT_X"], s.cameras[0].position_ecef.x());
+  EXPECT_EQ(keys["CFE11"], s.cameras[0].cam_from_ecef(0, 0));
+  EXPECT_EQ(keys["CY"], s.cameras[0].intrinsics[3]);
+  EXPECT_EQ(keys["CAMERA_IS_SAT1"], 1.0);
+
+  // truth.csv: the contract's columns, one row per written frame.
+  const CsvTable truth = CsvTable::Read(options.out_dir / "sat1" / "truth.csv");
+  EXPECT_EQ(truth.header(), TruthCsvHeader());
+  ASSERT_EQ(truth.rows(), 2u);
+  const FrameTruth t = s.renderer->Truth(0, s.first + 2);
+  EXPECT_EQ(truth.Integer(1, truth.Column("frame")), s.first + 2);
+  EXPECT_NEAR(truth.Number(1, truth.Column("centroid_u_px")), t.centroid_px.x(), 1e-7);
+  EXPECT_NEAR(truth.Number(1, truth.Column("signal_e")) / t.signal_e, 1.0, 1e-7);
+  EXPECT_EQ(truth.Text(1, truth.Column("phase")), "midcourse");
+  EXPECT_EQ(truth.Integer(1, truth.Column("visible")), 1);
+
+  // cameras.yaml: still readable by sim, and with the sensor block.
+  const auto cameras = sim::ReadCamerasYaml(options.out_dir / "cameras.yaml");
+  ASSERT_EQ(cameras.size(), 2u);
+  EXPECT_EQ(cameras[1].intrinsics[2], s.cameras[1].intrinsics[2]);
+  const YAML::Node yaml = YAML::LoadFile((options.out_dir / "cameras.yaml").string());
+  const YAML::Node sensor = yaml["cameras"][0]["sensor"];
+  for (const char* key : {"psf_sigma_px", "gain_e_per_dn", "read_noise_e", "bias_dn", "adc_bits",
+                          "full_well_e", "integration_time_s"}) {
+    EXPECT_TRUE(sensor[key].IsDefined()) << key;
+  }
+  EXPECT_EQ(sensor["adc_bits"].as<int>(), 14);
+  EXPECT_EQ(sensor["psf_sigma_px"].as<double>(), 0.7);
+
+  const YAML::Node manifest = YAML::LoadFile((options.out_dir / "manifest.yaml").string());
+  EXPECT_EQ(manifest["seed"].as<std::uint64_t>(), Paper().scenario.seed);
+  EXPECT_TRUE(manifest["irtrack_version"].IsDefined());
+  EXPECT_TRUE(manifest["pixel_convention"].IsDefined());
+  EXPECT_EQ(manifest["frames"]["every"].as<int>(), 2);
+  EXPECT_EQ(manifest["render"]["optics"]["psf_sigma_px"].as<double>(), 0.7);
+  EXPECT_EQ(manifest["scenario"]["scenario"]["name"].as<std::string>(), Paper().scenario.name);
+  // No staging directory is left behind.
+  for (const auto& entry : fs::directory_iterator(tmp.path())) {
+    EXPECT_EQ(entry.path().filename(), "ds");
+  }
+}
+
+std::string Bytes(const fs::path& path) { return ReadFile(path); }
+
+TEST(WriteDataset, BytesDoNotDependOnTheThreadCount) {
+  const SmallDataset s = MakeSmall();
+  testutil::TempDir tmp;
+  DatasetOptions options;
+  options.write_fits = true;
+  options.first_frame = s.first - 3;
+  options.end_frame = s.first + 5;
+  options.threads = 1;
+  options.out_dir = tmp.path() / "one";
+  WriteDataset(*s.renderer, options);
+  options.threads = 3;
+  options.out_dir = tmp.path() / "three";
+  WriteDataset(*s.renderer, options);
+  int compared = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(tmp.path() / "one")) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path relative = fs::relative(entry.path(), tmp.path() / "one");
+    ASSERT_TRUE(fs::exists(tmp.path() / "three" / relative)) << relative;
+    EXPECT_EQ(Bytes(entry.path()), Bytes(tmp.path() / "three" / relative)) << relative;
+    ++compared;
+  }
+  EXPECT_GE(compared, 2 * 8 * 2 + 2);
+}
+
+TEST(WriteDataset, ExistingOutputDirectoryIsAnErrorAndIsLeftAlone) {
+  const SmallDataset s = MakeSmall();
+  testutil::TempDir tmp;
+  const fs::path out = tmp.path() / "exists";
+  fs::create_directories(out);
+  std::ofstream(out / "keep.txt") << "mine";
+  DatasetOptions options;
+  options.out_dir = out;
+  options.first_frame = s.first;
+  options.end_frame = s.first + 1;
+  try {
+    WriteDataset(*s.renderer, options);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("exists: output directory already exists"));
+  }
+  EXPECT_EQ(ReadFile(out / "keep.txt"), "mine");
+  EXPECT_EQ(std::distance(fs::directory_iterator(tmp.path()), fs::directory_iterator()), 1);
+}
+
+TEST(WriteDataset, UnwritablePathIsAnErrorAndLeavesNothing) {
+  const SmallDataset s = MakeSmall();
+  testutil::TempDir tmp;
+  std::ofstream(tmp.path() / "a_file") << "x";
+  DatasetOptions options;
+  options.out_dir = tmp.path() / "a_file" / "ds";  // the parent is a regular file
+  options.first_frame = s.first;
+  options.end_frame = s.first + 1;
+  EXPECT_THROW(WriteDataset(*s.renderer, options), InputError);
+  EXPECT_EQ(std::distance(fs::directory_iterator(tmp.path()), fs::directory_iterator()), 1);
+  if (::geteuid() != 0) {  // root can write anywhere
+    fs::create_directories(tmp.path() / "ro");
+    fs::permissions(tmp.path() / "ro", fs::perms::owner_read | fs::perms::owner_exec);
+    options.out_dir = tmp.path() / "ro" / "ds";
+    EXPECT_THROW(WriteDataset(*s.renderer, options), InputError);
+    fs::permissions(tmp.path() / "ro", fs::perms::owner_all);
+  }
+}
+
+TEST(WriteDataset, BadSelectionsAreConfigErrorsBeforeAnythingIsWritten) {
+  const SmallDataset s = MakeSmall();
+  testutil::TempDir tmp;
+  DatasetOptions options;
+  options.out_dir = tmp.path() / "ds";
+  options.every = 0;
+  EXPECT_THROW(WriteDataset(*s.renderer, options), ConfigError);
+  options.every = 1;
+  options.first_frame = 1000000;
+  try {
+    WriteDataset(*s.renderer, options);
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("--frames: the selection contains no frame"));
+  }
+  options.first_frame = 5;
+  options.end_frame = 5;
+  EXPECT_THROW(WriteDataset(*s.renderer, options), ConfigError);
+  options.end_frame = 6;
+  options.write_png = false;
+  EXPECT_THROW(WriteDataset(*s.renderer, options), ConfigError);
+  EXPECT_FALSE(fs::exists(options.out_dir));
+}
+
+TEST(SelectedFrames, ClipsToEachCamerasFrames) {
+  sim::SatelliteCamera camera;
+  camera.num_frames = 10;
+  DatasetOptions options;
+  EXPECT_EQ(SelectedFrames(camera, options).size(), 10u);
+  options.first_frame = 3;
+  options.end_frame = 100;
+  options.every = 3;
+  EXPECT_EQ(SelectedFrames(camera, options), (std::vector<long long>{3, 6, 9}));
+}
+
+}  // namespace
+}  // namespace irtrack::render
