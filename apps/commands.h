@@ -12,5 +12,7 @@ void AddSimulateCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
 // estimate and evaluate.
 void AddEstimateCommands(CLI::App& app);
+// The whole pipeline in one process.
+void AddRunCommand(CLI::App& app);
 
 }  // namespace irtrack::apps

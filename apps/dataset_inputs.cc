@@ -8,6 +8,7 @@
 #include "core/config_reader.h"
 #include "core/error.h"
 #include "core/units.h"
+#include "detect/dataset_io.h"
 #include "estimate/estimate_io.h"
 #include "sim/truth_io.h"
 
@@ -15,12 +16,10 @@ namespace irtrack::apps {
 
 namespace fs = std::filesystem;
 
-estimate::BurnoutEstimate ReadBurnoutYaml(const fs::path& path) {
-  const ConfigReader r = ConfigReader::FromFile(path.string());
-  estimate::BurnoutEstimate b;
-  b.t_s = r.Number("burnout_time_s", -1e9, 1e9);
-  b.sigma_s = r.Number("sigma_s", 0.0, 1e9);
-  return b;
+std::optional<estimate::BurnoutEstimate> ReadBurnoutYaml(const fs::path& path) {
+  const detect::BurnoutEstimate b = detect::ReadBurnoutYaml(path);
+  if (!b.found) return std::nullopt;
+  return estimate::BurnoutEstimate{b.t_s, b.sigma_s};
 }
 
 estimate::BurnoutEstimate CombineBurnouts(const std::vector<estimate::BurnoutEstimate>& per_camera) {
@@ -54,7 +53,13 @@ DatasetInputs LoadDatasetInputs(const fs::path& dir, const std::string& scenario
     }
     for (Track& t : estimate::ReadTracksCsv(tracks, camera.id)) in.tracks.push_back(std::move(t));
     const fs::path burnout = dir / camera.id / "burnout.yaml";
-    if (fs::exists(burnout)) burnouts.push_back(ReadBurnoutYaml(burnout));
+    if (fs::exists(burnout)) {
+      if (const auto b = ReadBurnoutYaml(burnout)) {
+        burnouts.push_back(*b);
+      } else {
+        in.warnings.push_back(burnout.string() + ": the detector found no burn-out in camera " + camera.id);
+      }
+    }
   }
   if (burnout_override_s >= 0.0) {
     in.burnout = {burnout_override_s, 0.0};

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,7 +32,8 @@ DatasetInputs LoadDatasetInputs(const std::filesystem::path& dir, const std::str
 
 // Reads <camera>/burnout.yaml files and combines them (inverse-variance mean).
 estimate::BurnoutEstimate CombineBurnouts(const std::vector<estimate::BurnoutEstimate>& per_camera);
-estimate::BurnoutEstimate ReadBurnoutYaml(const std::filesystem::path& path);
+// A camera's burn-out from the detector's burnout.yaml; nullopt if it found none.
+std::optional<estimate::BurnoutEstimate> ReadBurnoutYaml(const std::filesystem::path& path);
 
 // "estimate.yaml" -> "estimate_observations.csv" beside it.
 std::filesystem::path ObservationsPathFor(const std::filesystem::path& estimate_yaml);

@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/commands.h"
+#include "apps/detect_command.h"
 #include "core/error.h"
 #include "core/version.h"
 
@@ -17,7 +18,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   irtrack::apps::AddSimulateCommand(app);
   irtrack::apps::AddRenderCommand(app);
+  irtrack::apps::AddDetectCommands(app);
   irtrack::apps::AddEstimateCommands(app);
+  irtrack::apps::AddRunCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

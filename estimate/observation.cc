@@ -64,9 +64,14 @@ std::vector<Observation> SelectObservations(const std::vector<Track>& tracks,
   std::vector<Observation> out;
   for (size_t c = 0; c < cameras.size(); ++c) {
     const Track* best = nullptr;
+    int best_count = 0;
     for (const Track& track : tracks) {
       if (track.camera_id != cameras[c].id) continue;
-      if (best == nullptr || track.detections.size() > best->detections.size()) best = &track;
+      const int count = TrackSmoothCount(track, t_begin_s, t_end_s);
+      if (count > best_count) {
+        best = &track;
+        best_count = count;
+      }
     }
     if (best == nullptr) continue;
     for (const Detection& d : best->detections) {
@@ -87,6 +92,24 @@ std::vector<Observation> SelectObservations(const std::vector<Track>& tracks,
   std::stable_sort(out.begin(), out.end(),
                    [](const Observation& a, const Observation& b) { return a.t_s < b.t_s; });
   return out;
+}
+
+int TrackSmoothCount(const Track& track, double t_begin_s, double t_end_s) {
+  const std::vector<Detection>& d = track.detections;
+  int count = 0;
+  for (size_t i = 1; i + 1 < d.size(); ++i) {
+    if (d[i].t_s < t_begin_s || d[i].t_s > t_end_s) continue;
+    const double h0 = d[i].t_s - d[i - 1].t_s, h1 = d[i + 1].t_s - d[i].t_s;
+    if (!(h0 > 0.0 && h1 > 0.0)) continue;
+    // Divided second difference scaled to a unit step: for equal steps it
+    // is p[i+1] - 2 p[i] + p[i-1], with variance 6 sigma^2.
+    const Eigen::Vector2d second =
+        (2.0 * h0 * h1 / (h0 + h1)) * ((d[i + 1].pixel - d[i].pixel) / h1 - (d[i].pixel - d[i - 1].pixel) / h0);
+    const double variance = std::max(
+        {d[i - 1].pixel_covariance.trace(), d[i].pixel_covariance.trace(), d[i + 1].pixel_covariance.trace()});
+    if (second.squaredNorm() <= 25.0 * 3.0 * variance) ++count;
+  }
+  return count;
 }
 
 std::vector<int> CountPerCamera(const std::vector<Observation>& observations, size_t num_cameras) {

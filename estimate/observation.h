@@ -34,12 +34,20 @@ struct WindowOptions {
   std::string ToString() const;
 };
 
-// The detections of the longest track of each camera with
-// t_s in [t_begin, t_end], in time order. Tracks of cameras not in
-// `cameras` are an InputError.
+// The detections of each camera's target track with t_s in
+// [t_begin, t_end], in time order. The target track is the one with the
+// most smooth detections in the window (TrackSmoothCount): a false track
+// that hops between hot pixels and clutter can be long, but not smooth.
+// Tracks of cameras not in `cameras` are an InputError.
 std::vector<Observation> SelectObservations(const std::vector<Track>& tracks,
                                             const std::vector<sim::SatelliteCamera>& cameras,
                                             double t_begin_s, double t_end_s);
+
+// Detections of a track inside [t_begin, t_end] whose second difference
+// with their neighbours (divided by the time steps) is within 5 sigma of
+// the measurement noise: a ballistic target's image moves smoothly (its
+// acceleration, ~1e-3 px/s^2, is far below the noise over a frame).
+int TrackSmoothCount(const Track& track, double t_begin_s, double t_end_s);
 
 // Number of observations of each camera.
 std::vector<int> CountPerCamera(const std::vector<Observation>& observations, size_t num_cameras);

@@ -1,0 +1,240 @@
+// SPDX-License-Identifier: MIT
+#include "apps/pipeline.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <thread>
+
+#include "apps/dataset_inputs.h"
+#include "core/error.h"
+#include "core/output_dir.h"
+#include "core/units.h"
+#include "detect/centroid_detector.h"
+#include "detect/dataset_io.h"
+#include "detect/tracker.h"
+#include "estimate/estimate_io.h"
+#include "render/frame_renderer.h"
+#include "render/progress.h"
+#include "sim/truth_io.h"
+
+namespace irtrack::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+// The detector's static description of a rendered camera: exactly what a
+// dataset's cameras.yaml would give it (never the truth).
+detect::CameraDescription DescribeCamera(const render::FrameRenderer& renderer, size_t index) {
+  const sim::SatelliteCamera& camera = renderer.camera(index);
+  YAML::Node entry;
+  entry["id"] = camera.id;
+  entry["width_px"] = camera.width_px;
+  entry["height_px"] = camera.height_px;
+  entry["frame_rate_hz"] = camera.frame_rate_hz;
+  entry["first_frame_s"] = camera.first_frame_s;
+  entry["num_frames"] = camera.num_frames;
+  entry["sensor"] = renderer.SensorYaml(index);
+  return detect::ParseCameraDescription(ConfigReader(entry, "cameras[" + std::to_string(index) + "]", "(in-process)"));
+}
+
+}  // namespace
+
+RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& options) {
+  if (!scenario.render) {
+    throw ConfigError(scenario.sim.file + ": render: is required but missing (irtrack run renders the frames)");
+  }
+  const auto t_start = Clock::now();
+  RunResult run;
+  run.truth = sim::SimulateScenario(scenario.sim);
+  run.cameras = sim::BuildCameras(scenario.sim, run.truth);
+  run.times.simulate_s = Seconds(t_start);
+
+  const render::FrameRenderer renderer(*scenario.render, scenario.sim, run.truth, run.cameras);
+  const detect::DetectOptions detect_options;
+  const detect::TrackerOptions tracker_options;
+  const detect::BurnoutOptions burnout_options;
+  detect_options.Validate();
+
+  std::vector<detect::CameraDescription> descriptions;
+  for (size_t c = 0; c < run.cameras.size(); ++c) descriptions.push_back(DescribeCamera(renderer, c));
+  // Work items: (camera, frame), all cameras interleaved by time so that a
+  // run's progress is even across cameras.
+  std::vector<std::pair<size_t, long long>> work;
+  run.detections.resize(run.cameras.size());
+  std::vector<std::vector<std::vector<Detection>>> per_frame(run.cameras.size());
+  for (size_t c = 0; c < run.cameras.size(); ++c) {
+    per_frame[c].resize(static_cast<size_t>(run.cameras[c].num_frames));
+    for (long long k = 0; k < run.cameras[c].num_frames; ++k) work.emplace_back(c, k);
+  }
+  std::stable_sort(work.begin(), work.end(), [&](const auto& a, const auto& b) {
+    return run.cameras[a.first].FrameTime(a.second) < run.cameras[b.first].FrameTime(b.second);
+  });
+  if (!options.save_frames_dir.empty()) {
+    for (const sim::SatelliteCamera& camera : run.cameras) {
+      fs::create_directories(options.save_frames_dir / camera.id / "frames");
+    }
+  }
+
+  const int threads = options.threads > 0 ? options.threads
+                                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  std::atomic<size_t> next{0};
+  std::atomic<long long> done{0};
+  std::atomic<long long> render_ns{0}, detect_ns{0};
+  std::mutex error_mutex;
+  std::string first_error;
+  render::ProgressBar progress("render+detect", static_cast<long long>(work.size()), options.progress);
+  const auto t_frames = Clock::now();
+  auto worker = [&]() {
+    detect::CentroidDetector detector(detect_options);
+    cv::Mat1w pixels;
+    try {
+      while (true) {
+        const size_t i = next.fetch_add(1);
+        if (i >= work.size()) break;
+        const auto [c, k] = work[i];
+        const auto t0 = Clock::now();
+        renderer.RenderInto(c, k, &pixels);
+        const auto t1 = Clock::now();
+        const detect::FrameInfo info =
+            detect::MakeFrameInfo(descriptions[c], k, run.cameras[c].FrameTime(k));
+        per_frame[c][static_cast<size_t>(k)] = detector.Detect(pixels, info);
+        const auto t2 = Clock::now();
+        render_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
+        detect_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(t2 - t1).count();
+        if (!options.save_frames_dir.empty() && k % options.save_every == 0) {
+          char name[32];
+          std::snprintf(name, sizeof(name), "%06lld.png", k);
+          const fs::path path = options.save_frames_dir / run.cameras[c].id / "frames" / name;
+          if (!cv::imwrite(path.string(), pixels, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
+            throw InputError(path.string() + ": cannot write frame");
+          }
+        }
+        const long long d = ++done;
+        if (d % 64 == 0) progress.Update(d);
+      }
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (first_error.empty()) first_error = e.what();
+      next = work.size();  // stop the others
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (std::thread& t : pool) t.join();
+  progress.Finish();
+  if (!first_error.empty()) throw RuntimeFailure("render+detect failed: " + first_error);
+  run.times.render_detect_s = Seconds(t_frames);
+  run.times.render_cpu_s = static_cast<double>(render_ns.load()) * 1e-9;
+  run.times.detect_cpu_s = static_cast<double>(detect_ns.load()) * 1e-9;
+  run.times.frames = static_cast<long long>(work.size());
+
+  // Tracks and burn-out per camera.
+  const auto t_track = Clock::now();
+  std::vector<estimate::BurnoutEstimate> burnouts;
+  std::vector<Track> all_tracks;
+  for (size_t c = 0; c < run.cameras.size(); ++c) {
+    CameraOutcome outcome;
+    outcome.camera_id = run.cameras[c].id;
+    outcome.frames = run.cameras[c].num_frames;
+    detect::Tracker tracker(run.cameras[c].id, tracker_options);
+    for (long long k = 0; k < run.cameras[c].num_frames; ++k) {
+      const std::vector<Detection>& d = per_frame[c][static_cast<size_t>(k)];
+      outcome.detections += static_cast<long long>(d.size());
+      tracker.AddFrame(k, run.cameras[c].FrameTime(k), d);
+      for (const Detection& det : d) run.detections[c].push_back(det);
+    }
+    outcome.tracks = tracker.Tracks();
+    outcome.burnout = detect::EstimateBurnout(outcome.tracks, burnout_options);
+    if (outcome.burnout.found) burnouts.push_back({outcome.burnout.t_s, outcome.burnout.sigma_s});
+    for (const Track& t : outcome.tracks) all_tracks.push_back(t);
+    run.per_camera.push_back(std::move(outcome));
+  }
+  run.times.track_s = Seconds(t_track);
+  if (burnouts.empty()) {
+    throw RuntimeFailure("no camera shows a burn-out (no plume drop or track end): cannot start the ballistic phase");
+  }
+  run.burnout = CombineBurnouts(burnouts);
+
+  estimate::EstimationConfig config = scenario.estimate;
+  if (!options.window.empty()) config.window = estimate::WindowOptions::Parse(options.window, "--window");
+  const auto t_est = Clock::now();
+  for (const std::string& method : options.methods) {
+    run.results.push_back(estimate::RunEstimation(all_tracks, run.cameras, run.burnout, config, scenario.sim, method));
+  }
+  run.times.estimate_s = Seconds(t_est);
+  const auto t_eval = Clock::now();
+  // The bound of every method is that of the detections it was given.
+  for (const estimate::EstimationResult& r : run.results) {
+    const std::vector<estimate::Observation> crlb_observations =
+        estimate::SelectObservations(all_tracks, run.cameras, r.window_begin_s, r.window_end_s);
+    run.reports.push_back(estimate::MakeReport(run.truth, r, crlb_observations));
+  }
+  run.times.evaluate_s = Seconds(t_eval);
+  run.times.total_s = Seconds(t_start);
+  return run;
+}
+
+std::string RunSummaryText(const ScenarioFile& scenario, const RunResult& run) {
+  std::ostringstream out;
+  out << sim::SimulationSummary(scenario.sim, run.truth, run.cameras);
+  for (const CameraOutcome& c : run.per_camera) {
+    out << "  detect " << c.camera_id << ": " << c.detections << " detections in " << c.frames << " frames, "
+        << c.tracks.size() << " track(s), burn-out "
+        << (c.burnout.found ? std::to_string(c.burnout.t_s) + " +/- " + std::to_string(c.burnout.sigma_s) + " s (" +
+                                  c.burnout.method + ")"
+                            : std::string("not found"))
+        << "\n";
+  }
+  const StageTimes& t = run.times;
+  char line[512];
+  std::snprintf(line, sizeof(line),
+                "  time: simulate %.2f s, render+detect %.2f s wall for %lld frames (%.2f ms render + %.2f ms detect "
+                "per frame, CPU), track %.2f s, estimate %.2f s, evaluate %.2f s, total %.2f s\n",
+                t.simulate_s, t.render_detect_s, t.frames, 1e3 * t.render_cpu_s / std::max<long long>(1, t.frames),
+                1e3 * t.detect_cpu_s / std::max<long long>(1, t.frames), t.track_s, t.estimate_s, t.evaluate_s,
+                t.total_s);
+  out << line << "\n";
+  out << "Table III (errors at the epoch, detected burn-out + margin; ECEF):\n";
+  out << estimate::ReportTable(run.reports, /*with_paper_column=*/true);
+  return out.str();
+}
+
+void WriteRun(const fs::path& dir, const ScenarioFile& scenario, const RunResult& run,
+              const std::string& summary_text) {
+  std::vector<YAML::Node> no_extra;
+  sim::WriteSimulation(dir, scenario.sim, run.truth, run.cameras, no_extra);
+  for (size_t c = 0; c < run.cameras.size(); ++c) {
+    const CameraOutcome& o = run.per_camera[c];
+    const fs::path cam_dir = dir / o.camera_id;
+    fs::create_directories(cam_dir);
+    std::vector<detect::FrameDetections> frames;
+    for (const Detection& d : run.detections[c]) {
+      if (frames.empty() || frames.back().frame_index != d.frame_index) {
+        frames.push_back({d.frame_index, d.t_s, {}});
+      }
+      frames.back().detections.push_back(d);
+    }
+    WriteFileAtomically(cam_dir / "detections.csv", detect::DetectionsCsv(frames));
+    WriteFileAtomically(cam_dir / "tracks.csv", detect::TracksCsv(o.tracks));
+    WriteFileAtomically(cam_dir / "burnout.yaml", detect::BurnoutYaml(o.camera_id, o.burnout));
+  }
+  for (size_t i = 0; i < run.results.size(); ++i) {
+    const std::string suffix = run.results[i].method == "paper" ? "_paper" : "";
+    const fs::path estimate_path = dir / ("estimate" + suffix + ".yaml");
+    WriteFileAtomically(estimate_path, estimate::EstimateYaml(run.results[i]));
+    WriteFileAtomically(ObservationsPathFor(estimate_path), estimate::ObservationsCsv(run.results[i]));
+    WriteFileAtomically(dir / ("report" + suffix + ".yaml"), estimate::ReportYaml(run.reports[i]));
+  }
+  WriteFileAtomically(dir / "run_summary.txt", summary_text);
+}
+
+}  // namespace irtrack::apps
