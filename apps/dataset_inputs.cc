@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "apps/dataset_inputs.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <sstream>
@@ -16,17 +17,30 @@ namespace irtrack::apps {
 
 namespace fs = std::filesystem;
 
-std::optional<estimate::BurnoutEstimate> ReadBurnoutYaml(const fs::path& path) {
+std::optional<CameraBurnout> ReadBurnoutYaml(const fs::path& path) {
   const detect::BurnoutEstimate b = detect::ReadBurnoutYaml(path);
   if (!b.found) return std::nullopt;
-  return estimate::BurnoutEstimate{b.t_s, b.sigma_s};
+  return CameraBurnout{{b.t_s, b.sigma_s}, b.method == "log_flux_step"};
 }
 
-estimate::BurnoutEstimate CombineBurnouts(const std::vector<estimate::BurnoutEstimate>& per_camera) {
+estimate::BurnoutEstimate CombineBurnouts(const std::vector<CameraBurnout>& per_camera) {
   IRTRACK_CHECK(!per_camera.empty()) << "no burn-out estimates";
+  const bool any_drop = std::any_of(per_camera.begin(), per_camera.end(),
+                                    [](const CameraBurnout& c) { return c.from_flux_drop; });
+  std::vector<estimate::BurnoutEstimate> candidates;
+  for (const CameraBurnout& c : per_camera) {
+    if (c.from_flux_drop || !any_drop) candidates.push_back(c.burnout);
+  }
+  std::vector<double> times;
+  for (const auto& b : candidates) times.push_back(b.t_s);
+  std::sort(times.begin(), times.end());
+  // Lower median: with two disagreeing cameras the earlier one wins, since a
+  // broken track can only end (or restart) after the true burn-out.
+  const double median = times[(times.size() - 1) / 2];
   double weight_sum = 0.0, sum = 0.0;
-  for (const auto& b : per_camera) {
+  for (const auto& b : candidates) {
     const double sigma = std::max(b.sigma_s, 1e-3);  // a zero sigma must not take all the weight
+    if (std::abs(b.t_s - median) > 1.0 + 5.0 * sigma) continue;
     weight_sum += 1.0 / (sigma * sigma);
     sum += b.t_s / (sigma * sigma);
   }
@@ -44,7 +58,7 @@ DatasetInputs LoadDatasetInputs(const fs::path& dir, const std::string& scenario
   }
   in.scenario = LoadScenarioFile(scenario.string());
   in.cameras = sim::ReadCamerasYaml(dir / "cameras.yaml");
-  std::vector<estimate::BurnoutEstimate> burnouts;
+  std::vector<CameraBurnout> burnouts;
   for (const sim::SatelliteCamera& camera : in.cameras) {
     const fs::path tracks = dir / camera.id / "tracks.csv";
     if (!fs::exists(tracks)) {
@@ -62,7 +76,7 @@ DatasetInputs LoadDatasetInputs(const fs::path& dir, const std::string& scenario
     }
   }
   if (burnout_override_s >= 0.0) {
-    in.burnout = {burnout_override_s, 0.0};
+    in.burnout = estimate::BurnoutEstimate{burnout_override_s, 0.0};
   } else if (!burnouts.empty()) {
     in.burnout = CombineBurnouts(burnouts);
   } else if (tracks_required) {

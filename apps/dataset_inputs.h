@@ -30,10 +30,20 @@ struct DatasetInputs {
 DatasetInputs LoadDatasetInputs(const std::filesystem::path& dir, const std::string& scenario_path,
                                 double burnout_override_s, bool tracks_required = true);
 
-// Reads <camera>/burnout.yaml files and combines them (inverse-variance mean).
-estimate::BurnoutEstimate CombineBurnouts(const std::vector<estimate::BurnoutEstimate>& per_camera);
+// One camera's burn-out and whether it was seen as the plume's flux drop
+// (rather than only as the end of a track, which is a bound at best).
+struct CameraBurnout {
+  estimate::BurnoutEstimate burnout;
+  bool from_flux_drop = false;
+};
+
+// The burn-out of the target from every camera's: the flux-drop estimates
+// if there are any (else the track ends), those within 1 s + 5 sigma of
+// their median (a camera whose target track broke can report a far-off
+// time), combined by their inverse-variance mean.
+estimate::BurnoutEstimate CombineBurnouts(const std::vector<CameraBurnout>& per_camera);
 // A camera's burn-out from the detector's burnout.yaml; nullopt if it found none.
-std::optional<estimate::BurnoutEstimate> ReadBurnoutYaml(const std::filesystem::path& path);
+std::optional<CameraBurnout> ReadBurnoutYaml(const std::filesystem::path& path);
 
 // "estimate.yaml" -> "estimate_observations.csv" beside it.
 std::filesystem::path ObservationsPathFor(const std::filesystem::path& estimate_yaml);

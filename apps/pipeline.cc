@@ -139,7 +139,7 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
 
   // Tracks and burn-out per camera.
   const auto t_track = Clock::now();
-  std::vector<estimate::BurnoutEstimate> burnouts;
+  std::vector<CameraBurnout> burnouts;
   std::vector<Track> all_tracks;
   for (size_t c = 0; c < run.cameras.size(); ++c) {
     CameraOutcome outcome;
@@ -154,7 +154,9 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
     }
     outcome.tracks = tracker.Tracks();
     outcome.burnout = detect::EstimateBurnout(outcome.tracks, burnout_options);
-    if (outcome.burnout.found) burnouts.push_back({outcome.burnout.t_s, outcome.burnout.sigma_s});
+    if (outcome.burnout.found) {
+      burnouts.push_back({{outcome.burnout.t_s, outcome.burnout.sigma_s}, outcome.burnout.method == "log_flux_step"});
+    }
     for (const Track& t : outcome.tracks) all_tracks.push_back(t);
     run.per_camera.push_back(std::move(outcome));
   }

@@ -5,4 +5,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
 rm -rf out/paper
-./build/apps/irtrack simulate data/scenarios/paper.yaml --out out/paper
+./build/apps/irtrack run data/scenarios/paper.yaml --out out/paper

@@ -118,7 +118,9 @@ render:
 # re-entry body (here 4000 kg / (0.25 x 1.33 m^2) = 12,000 kg/m^2; the truth's
 # C_D varies with Mach from 0.22 to 0.45, which this constant does not know).
 estimate:
-  burnout_margin_s: 3.0
+  # The plume fades with a 0.5 s e-folding time after cut-off and biases the
+  # centroids (~0.3 px) for ~4 s: start 6 s after the detected drop.
+  burnout_margin_s: 6.0
   window: ballistic
   drag_model: ballistic_coefficient
   ballistic_coefficient_kgpm2: 12000.0
