@@ -65,7 +65,7 @@ DatasetInputs LoadDatasetInputs(const fs::path& dir, const std::string& scenario
       if (tracks_required) in.warnings.push_back(tracks.string() + ": missing, camera " + camera.id + " is blind");
       continue;
     }
-    for (Track& t : estimate::ReadTracksCsv(tracks, camera.id)) in.tracks.push_back(std::move(t));
+    for (Track& t : detect::ReadTracksCsv(tracks, camera.id)) in.tracks.push_back(std::move(t));
     const fs::path burnout = dir / camera.id / "burnout.yaml";
     if (fs::exists(burnout)) {
       if (const auto b = ReadBurnoutYaml(burnout)) {

@@ -16,57 +16,6 @@ namespace irtrack::estimate {
 
 namespace fs = std::filesystem;
 
-std::vector<Track> ReadTracksCsv(const fs::path& path, const std::string& camera_id) {
-  if (!fs::exists(path)) throw InputError(path.string() + ": missing (run `irtrack detect` first)");
-  const CsvTable table = CsvTable::Read(path);
-  const size_t c_id = table.Column("track_id"), c_frame = table.Column("frame"), c_t = table.Column("t_s");
-  const size_t c_u = table.Column("u_px"), c_v = table.Column("v_px");
-  const size_t c_su = table.Column("sigma_u_px"), c_sv = table.Column("sigma_v_px");
-  const size_t c_cuv = table.Column("cov_uv_px2"), c_flux = table.Column("flux_e"), c_snr = table.Column("snr");
-  std::vector<Track> tracks;
-  for (size_t i = 0; i < table.rows(); ++i) {
-    const int id = static_cast<int>(table.Integer(i, c_id));
-    auto it = std::find_if(tracks.begin(), tracks.end(), [&](const Track& t) { return t.track_id == id; });
-    if (it == tracks.end()) {
-      tracks.push_back(Track{id, camera_id, {}});
-      it = tracks.end() - 1;
-    }
-    Detection d;
-    d.camera_id = camera_id;
-    d.frame_index = table.Integer(i, c_frame);
-    d.t_s = table.Number(i, c_t);
-    d.pixel = {table.Number(i, c_u), table.Number(i, c_v)};
-    const double su = table.Number(i, c_su), sv = table.Number(i, c_sv), cuv = table.Number(i, c_cuv);
-    d.pixel_covariance << su * su, cuv, cuv, sv * sv;
-    if (!(su > 0.0 && sv > 0.0 && d.pixel_covariance.determinant() > 0.0)) {
-      throw InputError(path.string() + ":" + std::to_string(i + 2) +
-                       ": sigma_u_px, sigma_v_px and cov_uv_px2 must form a positive-definite covariance");
-    }
-    d.flux_e = table.Number(i, c_flux, true);
-    d.snr = table.Number(i, c_snr, true);
-    it->detections.push_back(d);
-  }
-  for (Track& t : tracks) {
-    std::sort(t.detections.begin(), t.detections.end(),
-              [](const Detection& a, const Detection& b) { return a.t_s < b.t_s; });
-  }
-  return tracks;
-}
-
-std::string TracksCsv(const std::vector<Track>& tracks) {
-  CsvWriter csv({"track_id", "frame", "t_s", "u_px", "v_px", "sigma_u_px", "sigma_v_px", "cov_uv_px2",
-                 "flux_e", "snr"});
-  for (const Track& t : tracks) {
-    for (const Detection& d : t.detections) {
-      csv.Add(t.track_id).Add(d.frame_index).Add(d.t_s, 12).Add(d.pixel.x(), 10).Add(d.pixel.y(), 10)
-          .Add(std::sqrt(d.pixel_covariance(0, 0)), 8).Add(std::sqrt(d.pixel_covariance(1, 1)), 8)
-          .Add(d.pixel_covariance(0, 1), 8).Add(d.flux_e, 8).Add(d.snr, 6);
-      csv.EndRow();
-    }
-  }
-  return csv.text();
-}
-
 namespace {
 
 void EmitSeq(YAML::Emitter& out, const double* values, int n) {

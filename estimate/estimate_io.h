@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Files of `irtrack estimate` and `irtrack evaluate`:
-//   <camera_id>/tracks.csv     (read)  track_id,frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr
+// (Tracks come from detect/dataset_io.h, which writes and reads tracks.csv.)
 //   estimate.yaml              (write/read) method, epoch_s, state, covariance, rms_residual_px,
 //                              iterations, converged, impact {time_s, lat_deg, lon_deg,
 //                              ellipse {a_km, b_km, azimuth_deg}, cep50_km, cep90_km}, ...
@@ -17,10 +17,6 @@
 #include "estimate/evaluation/report.h"
 
 namespace irtrack::estimate {
-
-// Reads one camera's tracks.csv; errors name the file, line and column.
-std::vector<Track> ReadTracksCsv(const std::filesystem::path& path, const std::string& camera_id);
-std::string TracksCsv(const std::vector<Track>& tracks);
 
 std::string EstimateYaml(const EstimationResult& result);
 std::string ObservationsCsv(const EstimationResult& result);

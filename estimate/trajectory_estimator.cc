@@ -3,6 +3,7 @@
 
 #include <Eigen/Dense>
 #include <chrono>
+#include <optional>
 #include <cmath>
 #include <sstream>
 
@@ -184,6 +185,36 @@ TrajectoryEstimate MakeEstimate(const std::string& method, const ProblemModel& m
   return e;
 }
 
+// Checks that the observations can fix the state and finds where to start
+// (`initial`, else the triangulation). Returns a failed estimate with the
+// reason when either is impossible, nullopt when *start is set.
+std::optional<TrajectoryEstimate> PrepareStart(const std::string& method,
+                                               const std::vector<Observation>& observations,
+                                               const ProblemModel& model, const EstimateOptions& options,
+                                               const sim::Vector6<double>* initial, sim::Vector6<double>* start) {
+  TrajectoryEstimate failed;
+  failed.method = method;
+  failed.epoch_s = model.epoch_s;
+  failed.observations = observations;
+  failed.summary.num_observations = static_cast<int>(observations.size());
+  failed.summary.observations_per_camera = CountPerCamera(observations, model.cameras.size());
+  if (std::string why = Precheck(observations, model, options); !why.empty()) {
+    failed.summary.failure = why;
+    return failed;
+  }
+  if (initial != nullptr) {
+    *start = *initial;
+    return std::nullopt;
+  }
+  try {
+    *start = InitialState(observations, model, options.initial);
+  } catch (const RuntimeFailure& e) {
+    failed.summary.failure = e.what();
+    return failed;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 void EstimateOptions::Validate() const {
@@ -250,27 +281,8 @@ Matrix7d CramerRaoBound(const std::vector<Observation>& observations, const Prob
 TrajectoryEstimate EstimateTrajectory(const std::vector<Observation>& observations, const ProblemModel& model,
                                       const EstimateOptions& options, const sim::Vector6<double>* initial) {
   options.Validate();
-  TrajectoryEstimate failed;
-  failed.method = "subpixel";
-  failed.epoch_s = model.epoch_s;
-  failed.observations = observations;
-  failed.summary.num_observations = static_cast<int>(observations.size());
-  failed.summary.observations_per_camera = CountPerCamera(observations, model.cameras.size());
-  if (std::string why = Precheck(observations, model, options); !why.empty()) {
-    failed.summary.failure = why;
-    return failed;
-  }
   sim::Vector6<double> start;
-  if (initial != nullptr) {
-    start = *initial;
-  } else {
-    try {
-      start = InitialState(observations, model, options.initial);
-    } catch (const RuntimeFailure& e) {
-      failed.summary.failure = e.what();
-      return failed;
-    }
-  }
+  if (auto failed = PrepareStart("subpixel", observations, model, options, initial, &start)) return *failed;
   return MakeEstimate("subpixel", model, observations, RunFit(observations, model, options, start, true));
 }
 
@@ -314,25 +326,8 @@ TrajectoryEstimate EstimatePaperMethod(const std::vector<Observation>& observati
       smoothed[idx[k]].covariance = Eigen::Matrix2d::Identity();  // unweighted
     }
   }
-  TrajectoryEstimate failed;
-  failed.method = "paper";
-  failed.epoch_s = model.epoch_s;
-  failed.observations = smoothed;
-  if (std::string why = Precheck(smoothed, model, options); !why.empty()) {
-    failed.summary.failure = why;
-    return failed;
-  }
   sim::Vector6<double> start;
-  if (initial != nullptr) {
-    start = *initial;
-  } else {
-    try {
-      start = InitialState(smoothed, model, options.initial);
-    } catch (const RuntimeFailure& e) {
-      failed.summary.failure = e.what();
-      return failed;
-    }
-  }
+  if (auto failed = PrepareStart("paper", smoothed, model, options, initial, &start)) return *failed;
   FitResult fit = RunFit(smoothed, model, options, start, false);
   // Unweighted fit: scale the covariance by the residual variance (the
   // drag prior, if any, is not unweighted: this is the paper's own rule,
