@@ -392,22 +392,39 @@ std::string BurnoutYaml(const std::string& camera_id, const BurnoutEstimate& b) 
   return std::string(out.c_str()) + "\n";
 }
 
+namespace {
+
+// The columns frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr
+// of one row (col[0..8] their indices), shared by detections.csv and
+// tracks.csv. A covariance that is not positive definite is an InputError
+// naming the file and line: the estimator whitens with it.
+Detection ReadDetectionRow(const CsvTable& table, size_t r, const size_t* col, const std::string& camera_id) {
+  Detection d;
+  d.camera_id = camera_id;
+  d.frame_index = table.Integer(r, col[0]);
+  d.t_s = table.Number(r, col[1]);
+  d.pixel = Eigen::Vector2d(table.Number(r, col[2]), table.Number(r, col[3]));
+  const double su = table.Number(r, col[4]), sv = table.Number(r, col[5]);
+  const double cuv = table.Number(r, col[6]);
+  d.pixel_covariance << su * su, cuv, cuv, sv * sv;
+  if (!(su > 0.0 && sv > 0.0 && d.pixel_covariance.determinant() > 0.0)) {
+    throw InputError(table.name() + ":" + std::to_string(r + 2) +
+                     ": sigma_u_px, sigma_v_px and cov_uv_px2 must form a positive-definite covariance");
+  }
+  d.flux_e = table.Number(r, col[7]);
+  d.snr = table.Number(r, col[8]);
+  return d;
+}
+
+}  // namespace
+
 std::vector<Detection> ReadDetectionsCsv(const fs::path& path, const std::string& camera_id) {
   const CsvTable table = CsvTable::Read(path);
   std::vector<size_t> col;
   for (const std::string& name : kDetectionColumns) col.push_back(table.Column(name));
   std::vector<Detection> out;
   for (size_t r = 0; r < table.rows(); ++r) {
-    Detection d;
-    d.camera_id = camera_id;
-    d.frame_index = table.Integer(r, col[0]);
-    d.t_s = table.Number(r, col[1]);
-    d.pixel = Eigen::Vector2d(table.Number(r, col[2]), table.Number(r, col[3]));
-    const double su = table.Number(r, col[4]), sv = table.Number(r, col[5]);
-    const double cuv = table.Number(r, col[6]);
-    d.pixel_covariance << su * su, cuv, cuv, sv * sv;
-    d.flux_e = table.Number(r, col[7]);
-    d.snr = table.Number(r, col[8]);
+    Detection d = ReadDetectionRow(table, r, col.data(), camera_id);
     d.flags = static_cast<std::uint32_t>(table.Integer(r, col[9]));
     out.push_back(d);
   }
@@ -424,17 +441,7 @@ std::vector<Track> ReadTracksCsv(const fs::path& path, const std::string& camera
     if (out.empty() || out.back().track_id != id) {
       out.push_back(Track{id, camera_id, {}});
     }
-    Detection d;
-    d.camera_id = camera_id;
-    d.frame_index = table.Integer(r, col[1]);
-    d.t_s = table.Number(r, col[2]);
-    d.pixel = Eigen::Vector2d(table.Number(r, col[3]), table.Number(r, col[4]));
-    const double su = table.Number(r, col[5]), sv = table.Number(r, col[6]);
-    const double cuv = table.Number(r, col[7]);
-    d.pixel_covariance << su * su, cuv, cuv, sv * sv;
-    d.flux_e = table.Number(r, col[8]);
-    d.snr = table.Number(r, col[9]);
-    out.back().detections.push_back(d);
+    out.back().detections.push_back(ReadDetectionRow(table, r, col.data() + 1, camera_id));
   }
   return out;
 }

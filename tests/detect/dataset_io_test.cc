@@ -152,6 +152,25 @@ TEST(DetectFrameDirectory, FramesFromElsewhereWithACameraYaml) {
                ConfigError);
 }
 
+// The estimator whitens every detection with its covariance: a broken one in
+// a hand-edited tracks.csv must be an input error naming the line, not an
+// internal error deep in the fit.
+TEST(ReadTracksCsv, Issue5NonPositiveCovarianceIsAnInputError) {
+  const testutil::TempDir dir;
+  const fs::path path = dir.path() / "tracks.csv";
+  WriteFileAtomically(path,
+                      "track_id,frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr\n"
+                      "1,0,0.0,100.0,200.0,0.03,0.03,0.0,1000,30\n"
+                      "1,1,0.1,100.1,200.1,0.03,0.03,0.5,1000,30\n");
+  try {
+    ReadTracksCsv(path, "cam");
+    ADD_FAILURE() << "accepted a covariance with |cov_uv| > sigma_u sigma_v";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("tracks.csv:3"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("positive-definite"));
+  }
+}
+
 TEST(DetectionsCsv, RoundTrip) {
   FrameDetections f;
   f.frame_index = 3;
