@@ -48,6 +48,27 @@ std::string Precheck(const std::vector<Observation>& observations, const Problem
   return "";
 }
 
+// The whitened Jacobian (2N x 7) from a cache already holding sensitivities at (p, q).
+Eigen::MatrixXd CachedWhitenedJacobian(const std::vector<Observation>& observations, const ProblemModel& model,
+                                       const TrajectoryCache& cache, const double* p, const double* q) {
+  Eigen::MatrixXd j(2 * static_cast<Eigen::Index>(observations.size()), 7);
+  for (size_t i = 0; i < observations.size(); ++i) {
+    PixelResidual residual(&model, &cache, i, observations[i]);
+    double r[2];
+    double jac_p[12], jac_q[2];
+    double* jacobians[2] = {jac_p, jac_q};
+    const double* parameters[2] = {p, q};
+    if (!residual.Evaluate(parameters, r, jacobians)) {
+      throw RuntimeFailure("target behind the camera while evaluating the Jacobian");
+    }
+    const Eigen::Index row = 2 * static_cast<Eigen::Index>(i);
+    j.block(row, 0, 2, 6) = Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>(jac_p);
+    j(row, 6) = jac_q[0];
+    j(row + 1, 6) = jac_q[1];
+  }
+  return j;
+}
+
 FitResult RunFit(const std::vector<Observation>& observations, const ProblemModel& model,
                  const EstimateOptions& options, const sim::Vector6<double>& start, bool robust) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -100,8 +121,8 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
     s.failure = "no convergence after " + std::to_string(s.iterations) + " iterations: " + summary.message;
   }
 
-  // Residuals at the solution.
-  cache.PrepareForEvaluation(false, true);
+  // Residuals and the Jacobian at the solution, from one propagation.
+  cache.PrepareForEvaluation(true, true);
   double sum_px = 0.0, sum_w = 0.0;
   out.residuals_px.resize(observations.size());
   for (size_t i = 0; i < observations.size(); ++i) {
@@ -123,7 +144,7 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
 
   // Geometry: condition of the Fisher information of the state (scaled
   // parameters; with q estimated, of the state and q with q's prior).
-  const Eigen::MatrixXd j = WhitenedJacobian(observations, model, out.state, q, parameterization);
+  const Eigen::MatrixXd j = CachedWhitenedJacobian(observations, model, cache, p, &q);
   Matrix7d fisher7 = j.transpose() * j;
   if (fit_drag) fisher7(6, 6) += 1.0 / (options.drag_log_sigma * options.drag_log_sigma);
   const Eigen::MatrixXd fisher = fit_drag ? Eigen::MatrixXd(fisher7) : Eigen::MatrixXd(fisher7.topLeftCorner<6, 6>());
@@ -136,8 +157,8 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
     return out;
   }
 
-  // Covariance of the scaled parameters from Ceres, mapped to [m, m/s].
-  cache.PrepareForEvaluation(true, true);
+  // Covariance of the scaled parameters from Ceres, mapped to [m, m/s]
+  // (Ceres evaluates the problem itself, through the cache's callback).
   ceres::Covariance::Options covariance_options;
   covariance_options.algorithm_type = ceres::DENSE_SVD;
   covariance_options.null_space_rank = -1;
@@ -240,22 +261,7 @@ Eigen::MatrixXd WhitenedJacobian(const std::vector<Observation>& observations, c
   double q = log_drag_factor;
   TrajectoryCache cache(&model, &parameterization, Times(observations), p, &q);
   cache.PrepareForEvaluation(true, true);
-  Eigen::MatrixXd j(2 * static_cast<Eigen::Index>(observations.size()), 7);
-  for (size_t i = 0; i < observations.size(); ++i) {
-    PixelResidual residual(&model, &cache, i, observations[i]);
-    double r[2];
-    double jac_p[12], jac_q[2];
-    double* jacobians[2] = {jac_p, jac_q};
-    const double* parameters[2] = {p, &q};
-    if (!residual.Evaluate(parameters, r, jacobians)) {
-      throw RuntimeFailure("target behind the camera while evaluating the Jacobian");
-    }
-    const Eigen::Index row = 2 * static_cast<Eigen::Index>(i);
-    j.block(row, 0, 2, 6) = Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>(jac_p);
-    j(row, 6) = jac_q[0];
-    j(row + 1, 6) = jac_q[1];
-  }
-  return j;
+  return CachedWhitenedJacobian(observations, model, cache, p, &q);
 }
 
 Matrix7d CramerRaoBound(const std::vector<Observation>& observations, const ProblemModel& model,
