@@ -132,6 +132,8 @@ estimate::Report EvaluateStoredEstimate(const DatasetInputs& in, const fs::path&
     result.estimate.covariance = stored.covariance;
     result.estimate.log_drag_factor = stored.log_drag_factor;
     result.estimate.full_covariance = stored.full_covariance;
+    result.estimate.white_covariance = stored.white_covariance;
+    result.estimate.error_model = stored.error_model;
     result.estimate.summary.rms_residual_px = stored.rms_residual_px;
     result.estimate.summary.rms_normalized = stored.rms_normalized;
     result.impact = estimate::PredictImpact(stored.epoch_s, stored.state, stored.log_drag_factor,

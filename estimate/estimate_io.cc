@@ -88,6 +88,29 @@ std::string EstimateYaml(const EstimationResult& result) {
       EmitSeq(out, row.data(), 7);
     }
     out << YAML::EndSeq;
+    // The centroid error model the fit used (estimate/error_model.h) and,
+    // for comparison, the covariance a white model would have given.
+    out << YAML::Key << "error_model" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "kind" << YAML::Value << (e.error_model.IsWhite() ? "white" : "gauss_markov");
+    if (!e.error_model.IsWhite()) {
+      out << YAML::Key << "cameras" << YAML::Value << YAML::BeginSeq;
+      for (size_t c = 0; c < e.error_model.cameras.size(); ++c) {
+        const CameraErrorModel& m = e.error_model.cameras[c];
+        out << YAML::Flow << YAML::BeginMap << YAML::Key << "id" << YAML::Value
+            << (c < result.model.cameras.size() ? result.model.cameras[c].id : std::to_string(c)) << YAML::Key
+            << "white_sigma" << YAML::Value << std::sqrt(m.white_variance) << YAML::Key << "correlated_sigma"
+            << YAML::Value << std::sqrt(m.correlated_variance) << YAML::Key << "correlation_time_s" << YAML::Value
+            << m.correlation_time_s << YAML::EndMap;
+      }
+      out << YAML::EndSeq;
+      out << YAML::Key << "white_covariance" << YAML::Value << YAML::BeginSeq;
+      for (int i = 0; i < 7; ++i) {
+        const Eigen::Matrix<double, 1, 7> row = e.white_covariance.row(i);
+        EmitSeq(out, row.data(), 7);
+      }
+      out << YAML::EndSeq;
+    }
+    out << YAML::EndMap;
     const ImpactPrediction& p = result.impact;
     const double k90 = std::sqrt(ChiSquareQuantile(2.0, 0.9));
     out << YAML::Key << "impact" << YAML::Value << YAML::BeginMap;
@@ -172,6 +195,26 @@ StoredEstimate ReadEstimateYaml(const fs::path& path) {
       for (int j = 0; j < 7; ++j) s.full_covariance(i, j) = full[i][j].as<double>();
     }
   }
+  s.white_covariance = s.full_covariance;
+  if (const auto em = r.OptionalMap("error_model")) {
+    if (em->Choice("kind", {"white", "gauss_markov"}) == "gauss_markov") {
+      for (const ConfigReader& c : em->MapList("cameras")) {
+        CameraErrorModel m;
+        c.String("id");
+        m.white_variance = std::pow(c.Number("white_sigma", 0.0, 1e6), 2);
+        m.correlated_variance = std::pow(c.Number("correlated_sigma", 0.0, 1e6), 2);
+        m.correlation_time_s = c.Number("correlation_time_s", 1e-6, 1e9);
+        m.pairs = 1;
+        s.error_model.cameras.push_back(m);
+      }
+      const YAML::Node white = em->node()["white_covariance"];
+      if (!white || !white.IsSequence() || white.size() != 7) em->Fail("white_covariance", "must be 7 rows of 7 numbers");
+      for (int i = 0; i < 7; ++i) {
+        if (!white[i].IsSequence() || white[i].size() != 7) em->Fail("white_covariance", "must be 7 rows of 7 numbers");
+        for (int j = 0; j < 7; ++j) s.white_covariance(i, j) = white[i][j].as<double>();
+      }
+    }
+  }
   return s;
 }
 
@@ -211,6 +254,7 @@ std::string ReportYaml(const Report& r) {
   out << YAML::Key << "epoch_s" << YAML::Value << r.epoch_s;
   out << YAML::Key << "burnout_error_s" << YAML::Value << r.burnout_error_s;
   out << YAML::Key << "num_observations" << YAML::Value << r.num_observations;
+  out << YAML::Key << "error_model" << YAML::Value << r.error_model;
   if (r.usable) {
     out << YAML::Key << "rms_residual_px" << YAML::Value << r.rms_residual_px;
     out << YAML::Key << "rms_normalized" << YAML::Value << r.rms_normalized;
@@ -223,6 +267,7 @@ std::string ReportYaml(const Report& r) {
     out << YAML::Key << "position_error_norm_m" << YAML::Value << r.position_error_m.norm();
     out << YAML::Key << "velocity_error_norm_mps" << YAML::Value << r.velocity_error_mps.norm();
     out << YAML::Key << "nees" << YAML::Value << r.nees;
+    out << YAML::Key << "nees_white" << YAML::Value << r.nees_white;
     out << YAML::Key << "impact_mahalanobis2" << YAML::Value << r.impact_mahalanobis2;
     out << YAML::Key << "inside_90_ellipse" << YAML::Value << r.inside_90;
     out << YAML::Key << "cep50_km" << YAML::Value << r.ellipse.cep50_m / 1e3;
@@ -238,6 +283,9 @@ std::string ReportYaml(const Report& r) {
   out << YAML::Key << "cep90_km" << YAML::Value << r.crlb_cep90_km;
   out << YAML::Key << "position_sigma_m" << YAML::Value << r.crlb_position_sigma_m;
   out << YAML::Key << "velocity_sigma_mps" << YAML::Value << r.crlb_velocity_sigma_mps;
+  if (r.crlb_correlated_cep50_km > 0.0) {
+    out << YAML::Key << "correlated_model_cep50_km" << YAML::Value << r.crlb_correlated_cep50_km;
+  }
   if (r.usable && r.crlb_cep50_km > 0.0) {
     out << YAML::Key << "impact_error_over_cep50" << YAML::Value << r.impact_error_km / r.crlb_cep50_km;
   }

@@ -36,6 +36,8 @@ struct StoredEstimate {
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
   double log_drag_factor = 0.0;
   Eigen::Matrix<double, 7, 7> full_covariance = Eigen::Matrix<double, 7, 7>::Zero();
+  Eigen::Matrix<double, 7, 7> white_covariance = Eigen::Matrix<double, 7, 7>::Zero();
+  ErrorModel error_model;  // cameras in the order of the file (as cameras.yaml)
   double rms_residual_px = 0.0;
   double rms_normalized = 0.0;
   double estimate_time_s = 0.0;

@@ -30,6 +30,10 @@ EstimationConfig ParseEstimationConfig(const ConfigReader& root) {
   c.gravity_degree = static_cast<int>(r->IntegerOr("gravity_degree", 8, 2, 8));
   c.solver.robust_loss_sigma = r->NumberOr("robust_loss_sigma", 3.0, 0.0, 100.0);
   c.paper.polynomial_degree = static_cast<int>(r->IntegerOr("paper_polynomial_degree", 3, 1, 12));
+  c.solver.error_model = r->ChoiceOr("error_model", "gauss_markov", {"white", "gauss_markov"}) == "white"
+                             ? EstimateOptions::ErrorModelKind::kWhite
+                             : EstimateOptions::ErrorModelKind::kGaussMarkov;
+  c.solver.error_model_options.max_lag_s = r->NumberOr("error_model_max_lag_s", 30.0, 0.5, 3600.0);
   if (r->Has("light_time")) c.light_time = r->Bool("light_time");
   if (r->Has("aberration")) c.aberration = r->Bool("aberration");
   r->RejectUnknownKeys();

@@ -12,6 +12,11 @@
 //     gravity_degree: 8               # zonal degree of the estimator's gravity (2..8)
 //     robust_loss_sigma: 3.0          # Huber threshold [sigma], 0 = none
 //     paper_polynomial_degree: 3      # the paper baseline's smoothing degree
+//     error_model: gauss_markov       # white | gauss_markov: the centroid errors'
+//                                     #   time correlation, fitted to the residuals
+//                                     #   (estimate/error_model.h); the paper
+//                                     #   baseline is always white
+//     error_model_max_lag_s: 30       # longest residual lag the model is fitted to
 //     light_time: true                # model switches (default: as the scenario's
 //     aberration: true                #   line_of_sight section, i.e. the truth's)
 //
@@ -40,7 +45,13 @@ struct EstimationConfig {
   int gravity_degree = 8;
   std::optional<bool> light_time;
   std::optional<bool> aberration;
-  EstimateOptions solver;
+  // The solver's options; the centroid errors are modelled as correlated
+  // in time unless the file says error_model: white.
+  EstimateOptions solver = [] {
+    EstimateOptions o;
+    o.error_model = EstimateOptions::ErrorModelKind::kGaussMarkov;
+    return o;
+  }();
   PaperMethodOptions paper;
 };
 

@@ -60,10 +60,13 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
   constexpr double kForever = std::numeric_limits<double>::infinity();
 
   // `start`: a state to begin from (the pilot's), else the triangulation.
-  auto fit = [&](const std::vector<Observation>& observations, const sim::Vector6<double>* start) {
-    return method == "paper"
-               ? EstimatePaperMethod(observations, result.model, config.solver, config.paper, start)
-               : EstimateTrajectory(observations, result.model, config.solver, start);
+  // The pilot only finds where the window ends: white errors will do.
+  auto fit = [&](const std::vector<Observation>& observations, const sim::Vector6<double>* start,
+                 bool pilot = false) {
+    EstimateOptions solver = config.solver;
+    if (pilot) solver.error_model = EstimateOptions::ErrorModelKind::kWhite;
+    return method == "paper" ? EstimatePaperMethod(observations, result.model, solver, config.paper, start)
+                             : EstimateTrajectory(observations, result.model, solver, start);
   };
   std::optional<sim::Vector6<double>> pilot_state;
 
@@ -77,7 +80,7 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
       break;
     case WindowOptions::Kind::kBallistic: {
       const TrajectoryEstimate pilot =
-          fit(SelectObservations(tracks, cameras, epoch, epoch + kPilotSpanS), nullptr);
+          fit(SelectObservations(tracks, cameras, epoch, epoch + kPilotSpanS), nullptr, true);
       if (!pilot.summary.IsUsable()) {
         result.estimate = pilot;
         result.estimate.summary.failure = "pilot fit for the ballistic window: " + pilot.summary.failure;

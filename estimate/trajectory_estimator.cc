@@ -17,6 +17,8 @@ struct FitResult {
   sim::Vector6<double> state;
   double log_drag_factor = 0.0;
   Matrix7d covariance = Matrix7d::Zero();
+  Matrix7d white_covariance = Matrix7d::Zero();
+  ErrorModel error_model;
   EstimateSummary summary;
   std::vector<Eigen::Vector2d> residuals_px;
 };
@@ -48,10 +50,13 @@ std::string Precheck(const std::vector<Observation>& observations, const Problem
   return "";
 }
 
-// The whitened Jacobian (2N x 7) from a cache already holding sensitivities at (p, q).
+// The whitened Jacobian (2N x 7) from a cache already holding sensitivities
+// at (p, q), and the whitened residuals when `residuals` is set.
 Eigen::MatrixXd CachedWhitenedJacobian(const std::vector<Observation>& observations, const ProblemModel& model,
-                                       const TrajectoryCache& cache, const double* p, const double* q) {
+                                       const TrajectoryCache& cache, const double* p, const double* q,
+                                       Eigen::VectorXd* residuals = nullptr) {
   Eigen::MatrixXd j(2 * static_cast<Eigen::Index>(observations.size()), 7);
+  if (residuals != nullptr) residuals->resize(j.rows());
   for (size_t i = 0; i < observations.size(); ++i) {
     PixelResidual residual(&model, &cache, i, observations[i]);
     double r[2];
@@ -65,12 +70,67 @@ Eigen::MatrixXd CachedWhitenedJacobian(const std::vector<Observation>& observati
     j.block(row, 0, 2, 6) = Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>(jac_p);
     j(row, 6) = jac_q[0];
     j(row + 1, 6) = jac_q[1];
+    if (residuals != nullptr) residuals->segment<2>(row) = Eigen::Vector2d(r[0], r[1]);
   }
   return j;
 }
 
+Eigen::Matrix<double, 7, 1> ScaleVector(const StateParameterization& parameterization) {
+  Eigen::Matrix<double, 7, 1> scale;
+  scale << parameterization.scale, 1.0;
+  return scale;
+}
+
+// Generalized least squares with the correlated error model, from the white
+// fit's solution (p, q, through `cache`): Gauss-Newton steps on
+// Sigma^-1/2 (whitened residuals) with the Jacobian held at the white
+// solution (`jacobian`, 2N x n, Huber-weighted like the residuals; the
+// step is tens of metres, over which the Jacobian does not change), the
+// white fit's Huber weights held fixed (iteratively reweighted least
+// squares) and the drag prior as a row of its own. Leaves p, q at the
+// solution and returns the covariance of the scaled parameters, or nullopt
+// when the normal matrix is singular.
+std::optional<Matrix7d> RefineCorrelated(const std::vector<Observation>& observations, const ProblemModel& model,
+                                         const EstimateOptions& options, const ErrorModel& error_model,
+                                         const std::vector<double>& row_weights, Eigen::MatrixXd jacobian,
+                                         bool fit_drag, TrajectoryCache& cache, double* p, double* q,
+                                         int* iterations) {
+  const Eigen::Index n = jacobian.cols();
+  const double prior_information = fit_drag ? 1.0 / (options.drag_log_sigma * options.drag_log_sigma) : 0.0;
+  WhitenSequences(error_model, observations, jacobian);
+  Eigen::MatrixXd a = jacobian.transpose() * jacobian;
+  if (fit_drag) a(6, 6) += prior_information;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(a);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) return std::nullopt;
+  Eigen::VectorXd r(2 * static_cast<Eigen::Index>(observations.size()));
+  *iterations = 0;
+  for (int it = 0; it < options.max_gls_iterations; ++it) {
+    cache.PrepareForEvaluation(false, true);
+    for (size_t i = 0; i < observations.size(); ++i) {
+      PixelResidual residual(&model, &cache, i, observations[i]);
+      const double* parameters[2] = {p, q};
+      double ri[2];
+      if (!residual.Evaluate(parameters, ri, nullptr)) return std::nullopt;
+      const double w = row_weights[i];
+      r.segment<2>(2 * static_cast<Eigen::Index>(i)) = w * Eigen::Vector2d(ri[0], ri[1]);
+    }
+    WhitenSequences(error_model, observations, r);
+    Eigen::VectorXd g = jacobian.transpose() * r;
+    if (fit_drag) g(6) += prior_information * (*q);
+    const Eigen::VectorXd step = -ldlt.solve(g);
+    for (int i = 0; i < 6; ++i) p[i] += step[i];
+    if (fit_drag) *q += step[6];
+    ++*iterations;
+    if (step.lpNorm<Eigen::Infinity>() < 1e-9) break;  // scaled units: ~1 um, ~1 um/s
+  }
+  Matrix7d covariance = Matrix7d::Zero();
+  covariance.topLeftCorner(n, n) = a.completeOrthogonalDecomposition().pseudoInverse();
+  return covariance;
+}
+
 FitResult RunFit(const std::vector<Observation>& observations, const ProblemModel& model,
-                 const EstimateOptions& options, const sim::Vector6<double>& start, bool robust) {
+                 const EstimateOptions& options, const sim::Vector6<double>& start, bool robust,
+                 bool correlated_errors) {
   const auto t0 = std::chrono::steady_clock::now();
   FitResult out;
   StateParameterization parameterization;
@@ -184,9 +244,66 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
     cp.block<1, 6>(6, 0) = cp.block<6, 1>(0, 6).transpose();
     cp(6, 6) = cov_qq;
   }
-  Eigen::Matrix<double, 7, 1> scale;
-  scale << parameterization.scale, 1.0;
+  const Eigen::Matrix<double, 7, 1> scale = ScaleVector(parameterization);
   out.covariance = scale.asDiagonal() * cp * scale.asDiagonal();
+  out.white_covariance = out.covariance;
+
+  if (correlated_errors && options.error_model == EstimateOptions::ErrorModelKind::kGaussMarkov) {
+    std::vector<Eigen::Vector2d> z(observations.size());
+    std::vector<double> row_weights(observations.size(), 1.0);
+    for (size_t i = 0; i < observations.size(); ++i) {
+      z[i] = SqrtInformation(observations[i].covariance) * out.residuals_px[i];
+      // Ceres' Huber weight on the block's squared norm, as the white fit used it.
+      const double norm = z[i].norm(), k = options.robust_loss_sigma;
+      if (robust && k > 0.0 && norm > k) row_weights[i] = std::sqrt(k / norm);
+    }
+    const ErrorModel moments = EstimateErrorModel(observations, z, static_cast<int>(model.cameras.size()),
+                                                  options.error_model_options);
+    // REML at the white solution (the linearized problem): the moment fit
+    // misses what the trajectory absorbed of the slow errors.
+    Eigen::VectorXd r_white;
+    Eigen::MatrixXd j_white = CachedWhitenedJacobian(observations, model, cache, p, &q, &r_white);
+    for (Eigen::Index i = 0; i < j_white.rows(); ++i) {
+      const double w = row_weights[static_cast<size_t>(i / 2)];
+      j_white.row(i) *= w;
+      r_white[i] *= w;
+    }
+    const Eigen::Index n_cols = fit_drag ? 7 : 6;
+    Eigen::MatrixXd prior_rows(fit_drag ? 1 : 0, n_cols + 1);
+    if (fit_drag) {
+      prior_rows.setZero();
+      prior_rows(0, 6) = 1.0 / options.drag_log_sigma;
+      prior_rows(0, 7) = q / options.drag_log_sigma;
+    }
+    out.error_model = RefineErrorModelReml(observations, j_white.leftCols(n_cols), r_white, prior_rows, moments,
+                                           options.error_model_options);
+    const std::optional<Matrix7d> gls =
+        RefineCorrelated(observations, model, options, out.error_model, row_weights, j_white.leftCols(n_cols),
+                         fit_drag, cache, p, &q, &s.gls_iterations);
+    if (!gls) {
+      s.failure = "degenerate geometry: singular normal matrix with the correlated error model";
+      return out;
+    }
+    out.covariance = scale.asDiagonal() * *gls * scale.asDiagonal();
+    out.state = parameterization.State(p);
+    out.log_drag_factor = q;
+    cache.PrepareForEvaluation(false, true);
+    double sum_gls_px = 0.0, sum_gls_w = 0.0;
+    for (size_t i = 0; i < observations.size(); ++i) {
+      const Observation& o = observations[i];
+      double pixel[2];
+      if (!PredictPixel(model.cameras[static_cast<size_t>(o.camera_index)], o.t_s, cache.state(i),
+                        model.dynamics, model.los, pixel, std::exp(q))) {
+        s.failure = "the fitted target is behind camera " + model.cameras[static_cast<size_t>(o.camera_index)].id;
+        return out;
+      }
+      out.residuals_px[i] = Eigen::Vector2d(pixel[0], pixel[1]) - o.pixel;
+      sum_gls_px += out.residuals_px[i].squaredNorm();
+      sum_gls_w += (SqrtInformation(o.covariance) * out.residuals_px[i]).squaredNorm();
+    }
+    s.rms_residual_px = std::sqrt(sum_gls_px / n_axes);
+    s.rms_normalized = std::sqrt(sum_gls_w / n_axes);
+  }
   s.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
@@ -200,6 +317,8 @@ TrajectoryEstimate MakeEstimate(const std::string& method, const ProblemModel& m
   e.log_drag_factor = fit.log_drag_factor;
   e.full_covariance = fit.covariance;
   e.covariance = fit.covariance.topLeftCorner<6, 6>();
+  e.white_covariance = fit.white_covariance;
+  e.error_model = std::move(fit.error_model);
   e.summary = std::move(fit.summary);
   e.observations = observations;
   e.residuals_px = std::move(fit.residuals_px);
@@ -265,10 +384,12 @@ Eigen::MatrixXd WhitenedJacobian(const std::vector<Observation>& observations, c
 }
 
 Matrix7d CramerRaoBound(const std::vector<Observation>& observations, const ProblemModel& model,
-                        const sim::Vector6<double>& state, double drag_log_sigma) {
+                        const sim::Vector6<double>& state, double drag_log_sigma,
+                        const ErrorModel* error_model) {
   StateParameterization parameterization;
   parameterization.reference = state;
-  const Eigen::MatrixXd j = WhitenedJacobian(observations, model, state, 0.0, parameterization);
+  Eigen::MatrixXd j = WhitenedJacobian(observations, model, state, 0.0, parameterization);
+  if (error_model != nullptr) WhitenSequences(*error_model, observations, j);
   Matrix7d fisher = j.transpose() * j;
   Matrix7d bound_scaled = Matrix7d::Zero();
   const bool with_drag = model.dynamics.drag.enabled && drag_log_sigma > 0.0;
@@ -279,8 +400,7 @@ Matrix7d CramerRaoBound(const std::vector<Observation>& observations, const Prob
     const Eigen::Matrix<double, 6, 6> f6 = fisher.topLeftCorner<6, 6>();
     bound_scaled.topLeftCorner<6, 6>() = f6.completeOrthogonalDecomposition().pseudoInverse();
   }
-  Eigen::Matrix<double, 7, 1> scale;
-  scale << parameterization.scale, 1.0;
+  const Eigen::Matrix<double, 7, 1> scale = ScaleVector(parameterization);
   return scale.asDiagonal() * bound_scaled * scale.asDiagonal();
 }
 
@@ -289,7 +409,7 @@ TrajectoryEstimate EstimateTrajectory(const std::vector<Observation>& observatio
   options.Validate();
   sim::Vector6<double> start;
   if (auto failed = PrepareStart("subpixel", observations, model, options, initial, &start)) return *failed;
-  return MakeEstimate("subpixel", model, observations, RunFit(observations, model, options, start, true));
+  return MakeEstimate("subpixel", model, observations, RunFit(observations, model, options, start, true, true));
 }
 
 TrajectoryEstimate EstimatePaperMethod(const std::vector<Observation>& observations, const ProblemModel& model,
@@ -334,12 +454,13 @@ TrajectoryEstimate EstimatePaperMethod(const std::vector<Observation>& observati
   }
   sim::Vector6<double> start;
   if (auto failed = PrepareStart("paper", smoothed, model, options, initial, &start)) return *failed;
-  FitResult fit = RunFit(smoothed, model, options, start, false);
+  FitResult fit = RunFit(smoothed, model, options, start, false, false);
   // Unweighted fit: scale the covariance by the residual variance (the
   // drag prior, if any, is not unweighted: this is the paper's own rule,
   // applied as it would be).
   const double dof = std::max(1.0, 2.0 * static_cast<double>(smoothed.size()) - 6.0);
   fit.covariance *= 2.0 * fit.summary.final_cost / dof;
+  fit.white_covariance = fit.covariance;
   return MakeEstimate("paper", model, smoothed, std::move(fit));
 }
 

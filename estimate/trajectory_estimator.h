@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "estimate/cost_functions.h"
+#include "estimate/error_model.h"
 #include "estimate/initial_guess.h"
 #include "estimate/observation.h"
 
@@ -40,6 +41,15 @@ struct EstimateOptions {
   double min_reciprocal_condition = 1e-14;  // below: degenerate geometry
   int num_threads = 1;
   InitialGuessOptions initial;
+  // The centroid errors' time correlation (estimate/error_model.h): white
+  // takes the detector's covariances as they are; gauss_markov fits a
+  // white + Gauss-Markov model per camera to the residuals of the white fit
+  // and refines the state by generalized least squares with it, so that the
+  // covariance counts correlated errors once, not once per frame.
+  enum class ErrorModelKind { kWhite, kGaussMarkov };
+  ErrorModelKind error_model = ErrorModelKind::kWhite;
+  ErrorModelOptions error_model_options;
+  int max_gls_iterations = 10;
 
   void Validate() const;
 };
@@ -54,6 +64,7 @@ struct EstimateSummary {
   double rms_residual_px = 0.0;     // per image axis, sqrt(sum(du^2 + dv^2) / 2N)
   double rms_normalized = 0.0;      // whitened residuals, per axis (1 if the sigmas are honest)
   double reciprocal_condition = 0.0;  // of the Fisher information (scaled parameters)
+  int gls_iterations = 0;           // Gauss-Newton steps with the correlated error model
   double solve_time_s = 0.0;
   std::string message;              // Ceres' termination message
   std::string failure;              // empty when usable
@@ -74,6 +85,10 @@ struct TrajectoryEstimate {
   // estimated.
   double log_drag_factor = 0.0;
   Matrix7d full_covariance = Matrix7d::Zero();
+  // The covariance the white-noise model alone would give (equal to
+  // full_covariance when the error model is white), for comparison.
+  Matrix7d white_covariance = Matrix7d::Zero();
+  ErrorModel error_model;  // as used by the fit (white: empty)
   EstimateSummary summary;
   std::vector<Observation> observations;  // as fitted (the paper method: smoothed pixels)
   std::vector<Eigen::Vector2d> residuals_px;  // predicted - observed, per observation
@@ -107,7 +122,10 @@ Eigen::MatrixXd WhitenedJacobian(const std::vector<Observation>& observations,
 // truth, in evaluation): the inverse Fisher information of the same
 // residuals, plus the prior on q when drag_log_sigma > 0 (else q is known
 // and its row and column are zero).
+// With `error_model`, the bound of that (correlated) error model instead of
+// the white one.
 Matrix7d CramerRaoBound(const std::vector<Observation>& observations, const ProblemModel& model,
-                        const sim::Vector6<double>& state, double drag_log_sigma);
+                        const sim::Vector6<double>& state, double drag_log_sigma,
+                        const ErrorModel* error_model = nullptr);
 
 }  // namespace irtrack::estimate

@@ -43,13 +43,26 @@ Report MakeReport(const sim::TruthTrajectory& truth, const EstimationResult& res
       r.crlb_cep50_km = at_truth.ellipse.cep50_m / 1e3;
       r.crlb_cep90_km = at_truth.ellipse.cep90_m / 1e3;
     }
+    const ErrorModel& error_model = result.estimate.error_model;
+    if (!error_model.IsWhite() && error_model.cameras.size() == result.model.cameras.size()) {
+      const Matrix7d colored =
+          CramerRaoBound(crlb_observations, result.model, x_true, result.drag_log_sigma, &error_model);
+      const ImpactPrediction colored_impact =
+          PredictImpact(result.model.epoch_s, x_true, 0.0, colored, result.model.dynamics);
+      if (colored_impact.valid) r.crlb_correlated_cep50_km = colored_impact.ellipse.cep50_m / 1e3;
+    }
   }
+  std::vector<std::string> camera_ids;
+  for (const sim::SatelliteCamera& c : result.model.cameras) camera_ids.push_back(c.id);
+  r.error_model = DescribeErrorModel(result.estimate.error_model, camera_ids);
   if (!r.usable) return r;
 
   const sim::Vector6<double> e = result.estimate.state - x_true;
   r.position_error_m = e.head<3>();
   r.velocity_error_mps = e.tail<3>();
   r.nees = e.dot(result.estimate.covariance.ldlt().solve(e));
+  const Eigen::Matrix<double, 6, 6> white = result.estimate.white_covariance.topLeftCorner<6, 6>();
+  r.nees_white = white.isZero() ? r.nees : e.dot(white.ldlt().solve(e));
   const ImpactPrediction& p = result.impact;
   r.predicted_lat_deg = RadToDeg(p.geodetic.latitude_rad);
   r.predicted_lon_deg = RadToDeg(p.geodetic.longitude_rad);
@@ -102,7 +115,10 @@ std::string ReportTable(const std::vector<Report>& reports, bool with_paper_colu
   add("CRLB CEP50 [km]", [](const Report& r) { return Cell(r.crlb_cep50_km, 3); }, "-");
   add("error / CRLB CEP50", [](const Report& r) {
     return r.crlb_cep50_km > 0 ? Cell(r.impact_error_km / r.crlb_cep50_km, 2) : std::string("-"); }, "-");
+  add("CRLB CEP50, correlated model [km]", [](const Report& r) {
+    return r.crlb_correlated_cep50_km > 0 ? Cell(r.crlb_correlated_cep50_km, 3) : std::string("-"); }, "-");
   add("state NEES (6 dof)", [](const Report& r) { return Cell(r.nees, 2); }, "-");
+  add("state NEES, white model", [](const Report& r) { return Cell(r.nees_white, 2); }, "-");
   add("truth in 90% ellipse", [](const Report& r) { return std::string(r.inside_90 ? "yes" : "no"); }, "-");
   add("observations", [](const Report& r) { return std::to_string(r.num_observations); }, "-");
   add("burn-out error [s]", [](const Report& r) { return Cell(r.burnout_error_s, 3); }, "-");

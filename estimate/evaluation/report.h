@@ -29,6 +29,8 @@ struct Report {
   Eigen::Vector3d position_error_m = Eigen::Vector3d::Zero();   // ECEF, estimate - truth
   Eigen::Vector3d velocity_error_mps = Eigen::Vector3d::Zero();
   double nees = 0.0;                     // 6-dof state NEES
+  double nees_white = 0.0;               // with the white-noise covariance (= nees for a white model)
+  std::string error_model;               // the fit's centroid error model, described
   double impact_error_km = 0.0;          // geodesic distance predicted - true impact
   double impact_time_error_s = 0.0;
   double impact_mahalanobis2 = 0.0;      // of the true impact in the predicted ground covariance
@@ -40,6 +42,10 @@ struct Report {
   // at the true state, mapped to the impact point like the estimate.
   double crlb_cep50_km = 0.0;
   double crlb_cep90_km = 0.0;
+  // The bound of the fit's own correlated error model, when it has one
+  // (0 otherwise): what a perfect estimator could do if the errors were as
+  // the model says; the white bound above ignores the correlation.
+  double crlb_correlated_cep50_km = 0.0;
   double crlb_position_sigma_m = 0.0;    // sqrt(trace) of the position block
   double crlb_velocity_sigma_mps = 0.0;
   double estimate_time_s = 0.0;

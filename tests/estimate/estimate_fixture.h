@@ -4,6 +4,7 @@
 // projection of the truth, optionally with Gaussian noise of a given sigma).
 #pragma once
 
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -34,12 +35,20 @@ inline const ReferenceWorld& PaperWorld() {
 }
 
 // One track per camera of the truth's apparent positions in [t0, t1], with
-// N(0, sigma^2) noise per axis from `rng` (sigma 0: perfect).
+// N(0, sigma^2) noise per axis from `rng` (sigma 0: perfect), plus, when
+// correlated_sigma_px > 0, a first-order Gauss-Markov error per axis of that
+// sigma and time constant (the detections' covariance still says sigma_px
+// alone, as a detector's would).
 inline std::vector<Track> SyntheticTracks(const ReferenceWorld& world, double t0, double t1,
-                                          double sigma_px, std::mt19937_64* rng) {
+                                          double sigma_px, std::mt19937_64* rng,
+                                          double correlated_sigma_px = 0.0, double correlation_time_s = 1.0) {
   std::vector<Track> tracks;
   std::normal_distribution<double> noise(0.0, 1.0);
   for (const sim::SatelliteCamera& camera : world.cameras) {
+    Eigen::Vector2d colored = Eigen::Vector2d::Zero();
+    if (correlated_sigma_px > 0.0) colored = correlated_sigma_px * Eigen::Vector2d(noise(*rng), noise(*rng));
+    double t_prev = 0.0;
+    bool first = true;
     Track track;
     track.track_id = 1;
     track.camera_id = camera.id;
@@ -55,6 +64,16 @@ inline std::vector<Track> SyntheticTracks(const ReferenceWorld& world, double t0
       d.t_s = t;
       d.pixel = p.pixel;
       if (sigma_px > 0.0) d.pixel += sigma_px * Eigen::Vector2d(noise(*rng), noise(*rng));
+      if (correlated_sigma_px > 0.0) {
+        if (!first) {
+          const double phi = std::exp(-(t - t_prev) / correlation_time_s);
+          colored = phi * colored +
+                    correlated_sigma_px * std::sqrt(1.0 - phi * phi) * Eigen::Vector2d(noise(*rng), noise(*rng));
+        }
+        first = false;
+        t_prev = t;
+        d.pixel += colored;
+      }
       const double s2 = sigma_px > 0.0 ? sigma_px * sigma_px : 0.01;
       d.pixel_covariance = s2 * Eigen::Matrix2d::Identity();
       track.detections.push_back(d);

@@ -183,3 +183,53 @@ TEST(PaperMethod, IntegerPixelsCostAccuracyOnTheSameData) {
 
 }  // namespace
 }  // namespace irtrack::estimate
+
+namespace irtrack::estimate {
+namespace {
+
+// Detections whose errors are partly correlated in time (as clutter and
+// PRNU make them), with covariances that say only the white part, as a
+// detector's do: the white model is overconfident, the Gauss-Markov model
+// fitted to the residuals is not.
+TEST(TrajectoryEstimator, CorrelatedErrorsAreCountedOnceNotPerFrame) {
+  const testutil::ReferenceWorld& world = testutil::PaperWorld();
+  EstimationConfig gauss_markov;
+  gauss_markov.drag = EstimationConfig::Drag::kVehicle;
+  EstimationConfig white = gauss_markov;
+  white.solver.error_model = EstimateOptions::ErrorModelKind::kWhite;
+  const BurnoutEstimate burnout{world.truth.BurnoutTime(), 0.05};
+  const int runs = 4;
+  double nees_white = 0.0, nees_gm = 0.0, nees_gm_white_cov = 0.0;
+  for (int seed = 0; seed < runs; ++seed) {
+    std::mt19937_64 rng(2000 + seed);
+    const std::vector<Track> tracks = testutil::SyntheticTracks(world, 0.0, 1e9, 0.05, &rng, 0.03, 10.0);
+    const EstimationResult w = RunEstimation(tracks, world.cameras, burnout, white, world.file.sim, "subpixel");
+    const EstimationResult g = RunEstimation(tracks, world.cameras, burnout, gauss_markov, world.file.sim, "subpixel");
+    ASSERT_TRUE(w.IsUsable()) << w.Failure();
+    ASSERT_TRUE(g.IsUsable()) << g.Failure();
+    EXPECT_TRUE(w.estimate.error_model.IsWhite());
+    ASSERT_EQ(g.estimate.error_model.cameras.size(), world.cameras.size());
+    const Report rw = MakeReport(world.truth, w, w.estimate.observations);
+    const Report rg = MakeReport(world.truth, g, g.estimate.observations);
+    std::cout << "seed " << seed << ": white NEES " << rw.nees << " impact " << rw.impact_error_km
+              << " km CEP50 " << rw.ellipse.cep50_m / 1e3 << "; gauss-markov NEES " << rg.nees << " (white cov "
+              << rg.nees_white << ") impact " << rg.impact_error_km << " km CEP50 " << rg.ellipse.cep50_m / 1e3
+              << " km, correlated-model CRLB " << rg.crlb_correlated_cep50_km << " km, GN steps "
+              << g.estimate.summary.gls_iterations << ", " << rg.error_model << ", t " << g.run_time_s << " s\n";
+    for (const CameraErrorModel& m : g.estimate.error_model.cameras) {
+      // Truth, in units of the stated 0.05 px: white 1, correlated 0.36, tau 10 s.
+      EXPECT_NEAR(m.white_variance, 1.0, 0.1);
+      EXPECT_GT(m.correlated_variance, 0.1);
+      EXPECT_LT(m.correlated_variance, 0.6);
+    }
+    nees_white += rw.nees / runs;
+    nees_gm += rg.nees / runs;
+    nees_gm_white_cov += rg.nees_white / runs;
+  }
+  std::cout << "mean NEES: white " << nees_white << ", gauss-markov " << nees_gm << "\n";
+  EXPECT_GT(nees_white, 3.0 * nees_gm);
+  EXPECT_LT(nees_gm, 12.0);
+}
+
+}  // namespace
+}  // namespace irtrack::estimate

@@ -1,0 +1,152 @@
+// SPDX-License-Identifier: MIT
+#include "estimate/error_model.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <random>
+
+namespace irtrack::estimate {
+namespace {
+
+// Observations of two cameras, interleaved in the vector and with gaps and
+// unequal steps in time, so the whitening must sort and use real lags.
+std::vector<Observation> Sequence(int per_camera, double step_s, std::mt19937_64* rng) {
+  std::vector<Observation> out;
+  std::uniform_real_distribution<double> jitter(0.0, 0.3 * step_s);
+  double t[2] = {0.0, 0.043};
+  for (int k = 0; k < per_camera; ++k) {
+    for (int c = 1; c >= 0; --c) {
+      Observation o;
+      o.camera_index = c;
+      t[c] += step_s + (k % 17 == 5 ? 3 * step_s : 0.0) + jitter(*rng);  // a gap now and then
+      o.t_s = t[c];
+      out.push_back(o);
+    }
+  }
+  return out;
+}
+
+// The model's covariance of the 2N whitened rows, built densely.
+Eigen::MatrixXd DenseCovariance(const ErrorModel& model, const std::vector<Observation>& obs) {
+  const Eigen::Index n = 2 * static_cast<Eigen::Index>(obs.size());
+  Eigen::MatrixXd sigma = Eigen::MatrixXd::Zero(n, n);
+  for (size_t i = 0; i < obs.size(); ++i) {
+    for (size_t j = 0; j < obs.size(); ++j) {
+      if (obs[i].camera_index != obs[j].camera_index) continue;
+      const CameraErrorModel& m = model.cameras[static_cast<size_t>(obs[i].camera_index)];
+      const double c = m.correlated_variance * std::exp(-std::abs(obs[i].t_s - obs[j].t_s) / m.correlation_time_s) +
+                       (i == j ? m.white_variance : 0.0);
+      for (int a = 0; a < 2; ++a) sigma(2 * i + a, 2 * j + a) = c;
+    }
+  }
+  return sigma;
+}
+
+TEST(ErrorModel, WhiteModelLeavesRowsAlone) {
+  std::mt19937_64 rng(1);
+  const std::vector<Observation> obs = Sequence(10, 0.1, &rng);
+  Eigen::MatrixXd rows = Eigen::MatrixXd::Random(2 * static_cast<Eigen::Index>(obs.size()), 3);
+  const Eigen::MatrixXd before = rows;
+  WhitenSequences(ErrorModel{}, obs, rows);
+  EXPECT_EQ((rows - before).norm(), 0.0);
+}
+
+TEST(ErrorModel, WhiteningIsTheInverseSquareRootOfTheCovariance) {
+  std::mt19937_64 rng(2);
+  const std::vector<Observation> obs = Sequence(40, 0.1, &rng);
+  ErrorModel model;
+  model.cameras = {{0.8, 0.3, 1.5, 1}, {1.1, 2.0, 0.4, 1}};
+  const Eigen::MatrixXd sigma = DenseCovariance(model, obs);
+  // W Sigma W' = I for the whitening W the filter applies.
+  Eigen::MatrixXd w_sigma = sigma;
+  WhitenSequences(model, obs, w_sigma);
+  Eigen::MatrixXd w_sigma_wt = w_sigma.transpose();
+  WhitenSequences(model, obs, w_sigma_wt);
+  const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(sigma.rows(), sigma.cols());
+  EXPECT_LT((w_sigma_wt - identity).cwiseAbs().maxCoeff(), 1e-10);
+}
+
+TEST(ErrorModel, GeneralizedLeastSquaresNormalMatrixMatchesDenseInverse) {
+  // J' Sigma^-1 J through the filter equals the dense computation.
+  std::mt19937_64 rng(3);
+  const std::vector<Observation> obs = Sequence(30, 0.2, &rng);
+  ErrorModel model;
+  model.cameras = {{1.0, 0.5, 2.0, 1}, {1.0, 0.1, 10.0, 1}};
+  const Eigen::MatrixXd j = Eigen::MatrixXd::Random(2 * static_cast<Eigen::Index>(obs.size()), 4);
+  Eigen::MatrixXd wj = j;
+  WhitenSequences(model, obs, wj);
+  const Eigen::MatrixXd dense = j.transpose() * DenseCovariance(model, obs).ldlt().solve(j);
+  EXPECT_LT((wj.transpose() * wj - dense).norm() / dense.norm(), 1e-10);
+}
+
+// Whitened residuals drawn from the model itself.
+std::vector<Eigen::Vector2d> Draw(const std::vector<Observation>& obs, const ErrorModel& truth,
+                                  std::mt19937_64* rng) {
+  std::normal_distribution<double> n01;
+  std::vector<Eigen::Vector2d> z(obs.size());
+  Eigen::Vector2d c[2];
+  double t_prev[2] = {-1.0, -1.0};
+  // obs are in time order within each camera (Sequence appends in time).
+  for (size_t i = 0; i < obs.size(); ++i) {
+    const int cam = obs[i].camera_index;
+    const CameraErrorModel& m = truth.cameras[static_cast<size_t>(cam)];
+    const double rho = std::sqrt(m.correlated_variance);
+    if (t_prev[cam] < 0.0) {
+      c[cam] = rho * Eigen::Vector2d(n01(*rng), n01(*rng));
+    } else {
+      const double phi = std::exp(-(obs[i].t_s - t_prev[cam]) / m.correlation_time_s);
+      c[cam] = phi * c[cam] + rho * std::sqrt(1 - phi * phi) * Eigen::Vector2d(n01(*rng), n01(*rng));
+    }
+    t_prev[cam] = obs[i].t_s;
+    z[i] = c[cam] + std::sqrt(m.white_variance) * Eigen::Vector2d(n01(*rng), n01(*rng));
+  }
+  return z;
+}
+
+TEST(ErrorModel, EstimatedFromResidualsRecoversTheProcess) {
+  std::mt19937_64 rng(4);
+  const std::vector<Observation> obs = Sequence(6000, 0.1, &rng);  // ~12 min at 10 Hz
+  ErrorModel truth;
+  truth.cameras = {{1.0, 0.25, 5.0, 0}, {0.9, 0.04, 2.0, 0}};
+  ErrorModelOptions options;
+  options.max_lag_s = 40.0;
+  const ErrorModel fitted = EstimateErrorModel(obs, Draw(obs, truth, &rng), 2, options);
+  ASSERT_EQ(fitted.cameras.size(), 2u);
+  for (size_t c = 0; c < 2; ++c) {
+    SCOPED_TRACE(c);
+    const CameraErrorModel& f = fitted.cameras[c];
+    const CameraErrorModel& t = truth.cameras[c];
+    EXPECT_NEAR(f.white_variance, t.white_variance, 0.05);
+    EXPECT_NEAR(f.correlated_variance, t.correlated_variance, 0.35 * t.correlated_variance);
+    EXPECT_NEAR(std::log(f.correlation_time_s), std::log(t.correlation_time_s), std::log(1.5));
+    EXPECT_GT(f.pairs, 0);
+  }
+}
+
+TEST(ErrorModel, WhiteResidualsGiveANegligibleCorrelatedPart) {
+  std::mt19937_64 rng(5);
+  const std::vector<Observation> obs = Sequence(5000, 0.1, &rng);
+  ErrorModel truth;
+  truth.cameras = {{1.0, 0.0, 1.0, 0}, {1.0, 0.0, 1.0, 0}};
+  const ErrorModel fitted = EstimateErrorModel(obs, Draw(obs, truth, &rng), 2);
+  for (const CameraErrorModel& f : fitted.cameras) {
+    EXPECT_LT(f.correlated_variance, 0.01);
+    EXPECT_NEAR(f.white_variance, 1.0, 0.05);
+  }
+}
+
+TEST(ErrorModel, ShortSequencesStayWhite) {
+  std::mt19937_64 rng(6);
+  const std::vector<Observation> obs = Sequence(8, 0.1, &rng);
+  std::vector<Eigen::Vector2d> z(obs.size(), Eigen::Vector2d(0.5, -0.5));
+  const ErrorModel fitted = EstimateErrorModel(obs, z, 2);
+  for (const CameraErrorModel& f : fitted.cameras) {
+    EXPECT_EQ(f.correlated_variance, 0.0);
+    EXPECT_EQ(f.pairs, 0);
+  }
+}
+
+}  // namespace
+}  // namespace irtrack::estimate
