@@ -9,6 +9,8 @@
 #include <sstream>
 #include <thread>
 
+#include <time.h>
+
 #include "apps/dataset_inputs.h"
 #include "core/error.h"
 #include "core/output_dir.h"
@@ -30,6 +32,14 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+// CPU time of the calling thread [ns]: the per-frame costs are reported in
+// CPU, so that workers sharing loaded cores do not inflate them.
+long long ThreadCpuNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<long long>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
 
 // The detector's static description of a rendered camera: exactly what a
 // dataset's cameras.yaml would give it (never the truth).
@@ -101,15 +111,15 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
         const size_t i = next.fetch_add(1);
         if (i >= work.size()) break;
         const auto [c, k] = work[i];
-        const auto t0 = Clock::now();
+        const long long t0 = ThreadCpuNs();
         renderer.RenderInto(c, k, &pixels);
-        const auto t1 = Clock::now();
+        const long long t1 = ThreadCpuNs();
         const detect::FrameInfo info =
             detect::MakeFrameInfo(descriptions[c], k, run.cameras[c].FrameTime(k));
         per_frame[c][static_cast<size_t>(k)] = detector.Detect(pixels, info);
-        const auto t2 = Clock::now();
-        render_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
-        detect_ns += std::chrono::duration_cast<std::chrono::nanoseconds>(t2 - t1).count();
+        const long long t2 = ThreadCpuNs();
+        render_ns += t1 - t0;
+        detect_ns += t2 - t1;
         if (!options.save_frames_dir.empty() && k % options.save_every == 0) {
           char name[32];
           std::snprintf(name, sizeof(name), "%06lld.png", k);
@@ -127,6 +137,9 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
       next = work.size();  // stop the others
     }
   };
+  // The workers are the parallelism: OpenCV's own thread pool inside each
+  // would only oversubscribe the cores.
+  cv::setNumThreads(1);
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
   for (std::thread& t : pool) t.join();

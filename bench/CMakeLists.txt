@@ -5,6 +5,12 @@ if(TARGET irtrack_detect)
   add_executable(detect_bench detect_bench.cc ${PROJECT_SOURCE_DIR}/tests/detect/synthetic_frame.cc)
   target_link_libraries(detect_bench PRIVATE irtrack_detect benchmark::benchmark)
   irtrack_set_common(detect_bench)
+  # The reference frames are drawn by the renderer in-process (bench only:
+  # detect/ itself never depends on render/).
+  if(TARGET irtrack_render)
+    target_link_libraries(detect_bench PRIVATE irtrack_render)
+    target_compile_definitions(detect_bench PRIVATE IRTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endif()
   # Helper of bench/compare_sep_sextractor.py: writes FITS frames, prints detections.
   add_executable(detect_fits_helper detect_fits_helper.cc
     ${PROJECT_SOURCE_DIR}/tests/detect/synthetic_frame.cc)

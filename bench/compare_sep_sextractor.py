@@ -25,6 +25,12 @@ but only matched sources enter the accuracy figures.
 
 Usage: bench/compare_sep_sextractor.py HELPER [--frames N] [--sigmas 0.5,1,1.5]
        [--snrs 10,20,50] [--work DIR] [--no-sextractor]
+       bench/compare_sep_sextractor.py HELPER --dataset DIR [--camera sat1] [--every K]
+         speed only, on the FITS frames of a dataset written by
+         `irtrack render --format fits|both` (the reference frames): the
+         median and mean CPU ms per frame of irtrack's per-frame step and of
+         SEP (background + extraction + winpos) on the same frames, and
+         their ratio.
 Debian packages: python3-sep python3-astropy source-extractor.
 """
 import argparse
@@ -188,6 +194,52 @@ def run_sextractor(files, sensor, work):
     return dets, 1e3 * seconds / len(files)
 
 
+def compare_speed_on_dataset(helper, dataset, camera, every):
+    """ms per frame of irtrack and SEP on the same reference frames."""
+    frames_dir = os.path.join(dataset, camera, "frames")
+    files = sorted(os.path.join(frames_dir, f) for f in os.listdir(frames_dir)
+                   if f.endswith(".fits"))[::every]
+    if not files:
+        sys.exit(f"compare_sep_sextractor: no FITS frames in {frames_dir}")
+    header = fits.getheader(files[0])
+    sensor = {"psf_sigma_px": float(header["PSFSIG"]), "gain_e_per_dn": float(header["GAIN"]),
+              "saturation_dn": float(header["SATURATE"])}
+    out = subprocess.run([helper, "detect", "--sigma", str(sensor["psf_sigma_px"]), "--gain",
+                          str(sensor["gain_e_per_dn"]), "--saturation",
+                          str(sensor["saturation_dn"])] + files,
+                         check=True, capture_output=True, text=True).stdout
+    ir = {}
+    for line in out.splitlines():
+        if line.startswith("# ms_per_frame_mean"):
+            ir["mean"] = float(line.split()[-1])
+        elif line.startswith("# ms_per_frame"):
+            ir["median"] = float(line.split()[-1])
+    sigma = sensor["psf_sigma_px"]
+    win_sigma = math.sqrt(sigma * sigma + 1.0 / 12.0)
+    r = max(1, int(math.ceil(2.5 * sigma)))
+    g = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma) ** 2)
+    kernel = np.outer(g, g)
+    seconds = []
+    sep.set_extract_pixstack(10000000)
+    for path in files:
+        data = fits.getdata(path).astype(np.float64)
+        start = time.thread_time()
+        bkg = sep.Background(data, bw=BACK_CELL_PX, bh=BACK_CELL_PX, fw=3, fh=3)
+        sub = data - bkg.back()
+        try:
+            objs = sep.extract(sub, 5.0, err=bkg.rms(), minarea=3, filter_kernel=kernel)
+            sep.winpos(sub, objs["x"], objs["y"], np.full(len(objs), win_sigma))
+        except Exception as e:  # a saturated plume can overflow SEP's buffers
+            print(f"  SEP failed on {os.path.basename(path)}: {e}")
+        seconds.append(time.thread_time() - start)
+    sep_median, sep_mean = 1e3 * float(np.median(seconds)), 1e3 * float(np.mean(seconds))
+    print(f"{len(files)} reference frames of {dataset}/{camera} ({data.shape[1]}x{data.shape[0]}):")
+    print(f"  irtrack  median {ir['median']:7.3f} ms/frame  mean {ir['mean']:7.3f} ms/frame")
+    print(f"  SEP      median {sep_median:7.3f} ms/frame  mean {sep_mean:7.3f} ms/frame")
+    print(f"  SEP / irtrack: {sep_median / ir['median']:.1f}x (median), "
+          f"{sep_mean / ir['mean']:.1f}x (mean)")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("helper", help="path of the detect_fits_helper binary")
@@ -197,7 +249,13 @@ def main():
     ap.add_argument("--snrs", default="10,20,50")
     ap.add_argument("--work", default=None, help="keep the frames here")
     ap.add_argument("--no-sextractor", action="store_true")
+    ap.add_argument("--dataset", default=None, help="speed on this dataset's FITS frames")
+    ap.add_argument("--camera", default="sat1")
+    ap.add_argument("--every", type=int, default=1)
     args = ap.parse_args()
+    if args.dataset:
+        compare_speed_on_dataset(args.helper, args.dataset, args.camera, args.every)
+        return
     base = args.work or tempfile.mkdtemp(prefix="irtrack_sep_")
     print(f"{'sigma':>5} {'snr':>5} {'method':<11} {'n':>5} {'miss':>4} {'false':>5} "
           f"{'bias_u':>8} {'bias_v':>8} {'rms_px':>8} {'crlb_px':>8} {'ratio':>6} {'ms/frame':>9}")

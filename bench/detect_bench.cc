@@ -1,9 +1,19 @@
 // SPDX-License-Identifier: MIT
 // Speed of the per-frame detect step (background mesh, matched filter,
-// threshold, components, PSF fits) on a realistic 1280x960 frame: smooth
-// clutter, shot and read noise, a few hot pixels and one target. Runs on one
-// core (OpenCV's own threads off). Prints ms per frame as the "Time" column
-// and, as counters, the parts of the step.
+// threshold, components, PSF fits) on one core (OpenCV's own threads off),
+// ms per 1280x960 frame in the "CPU" column:
+//   BM_DetectFrame/S     a synthetic frame (tests/detect/synthetic_frame.h):
+//                        smooth clutter, shot and read noise, a few hot
+//                        pixels and one target, PSF sigma S/10 px;
+//   BM_DetectReference/K frames of the reference scenario
+//                        (data/scenarios/paper.yaml, camera sat1) as the
+//                        renderer draws them: K = 0 midcourse (body, SNR ~24),
+//                        1 boost (saturated plume), 2 plume decay (2.5 s after
+//                        burn-out), 3 frames cycled through the whole flight;
+//                        8 different frames per case, cycled;
+//   BM_BackgroundMesh    the noise/background mesh alone.
+// The comparison with SEP on the same reference frames is
+// bench/compare_sep_sextractor.py --dataset.
 #include <benchmark/benchmark.h>
 #include <opencv2/core.hpp>
 
@@ -12,6 +22,13 @@
 #include "detect/background.h"
 #include "detect/centroid_detector.h"
 #include "tests/detect/synthetic_frame.h"
+#ifdef IRTRACK_SOURCE_DIR
+#include <memory>
+
+#include "core/config_reader.h"
+#include "render/frame_renderer.h"
+#include "sim/scenario.h"
+#endif
 
 namespace irtrack::detect {
 namespace {
@@ -60,6 +77,71 @@ void BM_DetectFrame(benchmark::State& state) {
   state.counters["sources_fit"] = detector.last_source_count();
 }
 BENCHMARK(BM_DetectFrame)->Arg(5)->Arg(10)->Arg(15)->Unit(benchmark::kMillisecond);
+
+#ifdef IRTRACK_SOURCE_DIR
+struct Reference {
+  std::vector<std::vector<cv::Mat1w>> frames;  // per case
+  FrameInfo info;
+};
+
+const Reference& ReferenceFrames() {
+  static const Reference* reference = [] {
+    auto* r = new Reference;
+    const ConfigReader root =
+        ConfigReader::FromFile(std::string(IRTRACK_SOURCE_DIR) + "/data/scenarios/paper.yaml");
+    const sim::Scenario scenario = sim::ParseScenario(root);
+    const render::RenderConfig config = render::ParseRenderConfig(root, scenario);
+    const sim::TruthTrajectory truth = sim::SimulateScenario(scenario);
+    const auto cameras = sim::BuildCameras(scenario, truth);
+    const render::FrameRenderer renderer(config, scenario, truth, cameras);
+    const double rate = cameras[0].frame_rate_hz;
+    const double burnout = truth.BurnoutTime();
+    const double apogee = truth.Event("apogee").state.t_s;
+    const long long first[] = {static_cast<long long>(0.5 * (burnout + apogee) * rate),
+                               static_cast<long long>(0.5 * burnout * rate),
+                               static_cast<long long>((burnout + 2.5) * rate)};
+    r->frames.resize(4);
+    for (int c = 0; c < 3; ++c) {
+      for (int k = 0; k < 8; ++k) {
+        cv::Mat1w pixels;
+        renderer.RenderInto(0, first[c] + k, &pixels);
+        r->frames[c].push_back(pixels.clone());
+      }
+    }
+    for (int k = 0; k < 8; ++k) {
+      cv::Mat1w pixels;
+      renderer.RenderInto(0, k * (cameras[0].num_frames - 1) / 7, &pixels);
+      r->frames[3].push_back(pixels.clone());
+    }
+    r->info.camera_id = cameras[0].id;
+    r->info.psf_sigma_px = config.optics.psf_sigma_px;
+    r->info.gain_e_per_dn = config.detector.gain_e_per_dn;
+    r->info.saturation_dn = std::min(std::ldexp(1.0, config.detector.adc_bits) - 1.0,
+                                     config.detector.bias_dn +
+                                         config.detector.full_well_e / config.detector.gain_e_per_dn);
+    return r;
+  }();
+  return *reference;
+}
+
+void BM_DetectReference(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const Reference& r = ReferenceFrames();
+  const auto& frames = r.frames[static_cast<size_t>(state.range(0))];
+  CentroidDetector detector(DetectOptions{});
+  size_t k = 0, detections = 0, fitted = 0, n = 0;
+  for (auto _ : state) {
+    auto d = detector.Detect(frames[k++ % frames.size()], r.info);
+    detections += d.size();
+    fitted += static_cast<size_t>(detector.last_source_count());
+    ++n;
+    benchmark::DoNotOptimize(d);
+  }
+  state.counters["detections"] = static_cast<double>(detections) / std::max<size_t>(1, n);
+  state.counters["sources_fit"] = static_cast<double>(fitted) / std::max<size_t>(1, n);
+}
+BENCHMARK(BM_DetectReference)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
+#endif
 
 void BM_BackgroundMesh(benchmark::State& state) {
   std::mt19937_64 rng(7);

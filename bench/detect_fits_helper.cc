@@ -9,9 +9,14 @@
 //     OUT_DIR/sensor.csv (psf_sigma_px,gain_e_per_dn,saturation_dn).
 //   detect_fits_helper detect --sigma PX --gain G FILE...
 //     prints file,u_px,v_px,sigma_u_px,sigma_v_px,flux_e,snr,flags for every
-//     detection and, last, "# ms_per_frame T": the median over the frames
-//     of the thread CPU time of the per-frame step alone (file reading
-//     excluded), on one thread.
+//     detection and, last, "# ms_per_frame T" and "# ms_per_frame_mean T":
+//     the median and the mean over the frames of the thread CPU time of the
+//     per-frame step alone (file reading excluded), on one thread.
+//   detect_fits_helper dataset DIR [--threads N]
+//     irtrack detect + irtrack score on a dataset of irtrack render (the
+//     detect library alone, without the rest of the irtrack command).
+//   Both take --set NAME=VALUE for the detector options curvature_box_bins,
+//   threshold_snr, min_snr, shape_chi2_sigma, calibrate_snr (experiments).
 #include <opencv2/core.hpp>
 
 #include <algorithm>
@@ -26,7 +31,9 @@
 
 #include "detect/centroid_detector.h"
 #include "detect/cramer_rao.h"
+#include "detect/dataset_io.h"
 #include "detect/frame_io.h"
+#include "detect/scoring.h"
 #include "tests/detect/synthetic_frame.h"
 
 namespace {
@@ -109,6 +116,40 @@ int Generate(const std::filesystem::path& out, int argc, char** argv) {
   return 0;
 }
 
+// --set NAME=VALUE overrides of the detector options.
+irtrack::detect::DetectOptions OptionsFrom(int argc, char** argv) {
+  irtrack::detect::DetectOptions o;
+  for (int i = 0; i + 1 < argc; ++i) {
+    if (std::string(argv[i]) != "--set") continue;
+    const std::string kv = argv[i + 1];
+    const size_t eq = kv.find('=');
+    if (eq == std::string::npos) throw std::runtime_error("--set NAME=VALUE, got " + kv);
+    const std::string name = kv.substr(0, eq);
+    const double value = std::atof(kv.c_str() + eq + 1);
+    if (name == "curvature_box_bins") o.curvature_box_bins = static_cast<int>(value);
+    else if (name == "threshold_snr") o.threshold_snr = value;
+    else if (name == "min_snr") o.min_snr = value;
+    else if (name == "shape_chi2_sigma") o.shape_chi2_sigma = value;
+    else if (name == "calibrate_snr") o.calibrate_snr = value != 0.0;
+    else throw std::runtime_error("--set: unknown option " + name);
+  }
+  o.Validate();
+  return o;
+}
+
+int Dataset(const std::filesystem::path& dir, int argc, char** argv) {
+  irtrack::detect::DetectRunOptions options;
+  options.detect = OptionsFrom(argc, argv);
+  options.threads = static_cast<int>(Arg(argc, argv, "--threads", 0));
+  options.quiet = true;
+  for (const auto& c : irtrack::detect::DetectDataset(dir, options)) {
+    std::printf("camera %s: %lld frames, %lld detections, %lld tracks, %.1f s\n",
+                c.camera_id.c_str(), c.frames, c.detections, c.tracks, c.wall_s);
+  }
+  std::printf("%s", irtrack::detect::ScoreAndWriteReport(dir, irtrack::detect::ScoreOptions{}).c_str());
+  return 0;
+}
+
 int Detect(int argc, char** argv) {
   cv::setNumThreads(1);
   irtrack::detect::FrameInfo info;
@@ -116,7 +157,7 @@ int Detect(int argc, char** argv) {
   info.psf_sigma_px = Arg(argc, argv, "--sigma", 1.0);
   info.gain_e_per_dn = Arg(argc, argv, "--gain", 0.0);
   info.saturation_dn = Arg(argc, argv, "--saturation", 65535.0);
-  irtrack::detect::CentroidDetector detector{irtrack::detect::DetectOptions{}};
+  irtrack::detect::CentroidDetector detector{OptionsFrom(argc, argv)};
   std::printf("file,u_px,v_px,sigma_u_px,sigma_v_px,flux_e,snr,flags\n");
   std::vector<double> seconds;
   for (int i = 2; i < argc; ++i) {
@@ -136,12 +177,14 @@ int Detect(int argc, char** argv) {
                   d.flux_e, d.snr, d.flags);
     }
   }
-  double median = 0.0;
+  double median = 0.0, mean = 0.0;
+  for (const double t : seconds) mean += t / static_cast<double>(seconds.size());
   if (!seconds.empty()) {
     std::nth_element(seconds.begin(), seconds.begin() + seconds.size() / 2, seconds.end());
     median = seconds[seconds.size() / 2];
   }
   std::printf("# ms_per_frame %.4f\n", 1e3 * median);
+  std::printf("# ms_per_frame_mean %.4f\n", 1e3 * mean);
   return 0;
 }
 
@@ -151,6 +194,7 @@ int main(int argc, char** argv) {
   try {
     if (argc >= 3 && std::string(argv[1]) == "generate") return Generate(argv[2], argc, argv);
     if (argc >= 2 && std::string(argv[1]) == "detect") return Detect(argc, argv);
+    if (argc >= 3 && std::string(argv[1]) == "dataset") return Dataset(argv[2], argc, argv);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "detect_fits_helper: error: %s\n", e.what());
     return 1;
@@ -158,6 +202,7 @@ int main(int argc, char** argv) {
   std::fprintf(stderr,
                "usage: detect_fits_helper generate OUT_DIR [--frames N] [--sigma PX] [--snr X] "
                "[--seed K] [--sources M]\n"
-               "       detect_fits_helper detect --sigma PX --gain G [--saturation DN] FILE...\n");
+               "       detect_fits_helper detect --sigma PX --gain G [--saturation DN] [--set K=V] FILE...\n"
+               "       detect_fits_helper dataset DIR [--threads N] [--set K=V]\n");
   return 2;
 }

@@ -96,16 +96,17 @@ struct ClipSums {
   double count = 0.0;
 };
 
-// Sums of (s - centre) and its square over the values of one row segment
-// within centre +- half_range. Float sums of a row segment (a few hundred
-// values of offsets below a few thousand DN) lose nothing that matters; the
-// simd reduction lets the compiler reorder them (-fopenmp-simd).
+// Sums of (s - centre) and its square over the n values of a contiguous
+// buffer within centre +- half_range. Float partial sums of a cell's values
+// (about a thousand offsets below a few thousand DN) lose nothing that
+// matters; the simd reduction lets the compiler reorder them
+// (-fopenmp-simd).
 __attribute__((target_clones("avx2", "default"))) void AccumulateClipped(
-    const float* row, int n, float centre, float half_range, ClipSums* sums) {
+    const float* values, int n, float centre, float half_range, ClipSums* sums) {
   float s1 = 0.0f, s2 = 0.0f, c = 0.0f;
 #pragma omp simd reduction(+ : s1, s2, c)
   for (int x = 0; x < n; ++x) {
-    const float d = row[x] - centre;
+    const float d = values[x] - centre;
     const float keep = static_cast<float>((d >= -half_range) & (d <= half_range));
     s1 += d * keep;
     s2 += d * d * keep;
@@ -116,21 +117,24 @@ __attribute__((target_clones("avx2", "default"))) void AccumulateClipped(
   sums->count += c;
 }
 
-// The same for adjacent pixels of a 16-bit row.
-__attribute__((target_clones("avx2", "default"))) void AccumulateClippedPixelDifferences(
-    const std::uint16_t* row, int n, float centre, float half_range, ClipSums* sums) {
-  float s1 = 0.0f, s2 = 0.0f, c = 0.0f;
-#pragma omp simd reduction(+ : s1, s2, c)
+// out[x] = row[x + 1] - row[x] for x < n - 1 (exact in float).
+__attribute__((target_clones("avx2", "default"))) void PixelDifferences(
+    const std::uint16_t* row, int n, float* out) {
   for (int x = 0; x < n - 1; ++x) {
-    const float d = static_cast<float>(row[x + 1]) - static_cast<float>(row[x]) - centre;
-    const float keep = static_cast<float>((d >= -half_range) & (d <= half_range));
-    s1 += d * keep;
-    s2 += d * d * keep;
-    c += keep;
+    out[x] = static_cast<float>(static_cast<int>(row[x + 1]) - static_cast<int>(row[x]));
   }
-  sums->sum += s1;
-  sums->sum2 += s2;
-  sums->count += c;
+}
+
+// Means of 2 x 2 blocks of two full rows: out[k] for the columns 2k, 2k + 1
+// (integer sums, exact).
+__attribute__((target_clones("avx2", "default"))) void BinPairs2(const std::uint16_t* r0,
+                                                                   const std::uint16_t* r1,
+                                                                   int count, float* out) {
+  for (int k = 0; k < count; ++k) {
+    const int sum = (static_cast<int>(r0[2 * k]) + static_cast<int>(r0[2 * k + 1])) +
+                    (static_cast<int>(r1[2 * k]) + static_cast<int>(r1[2 * k + 1]));
+    out[k] = 0.25f * static_cast<float>(sum);
+  }
 }
 
 // Kappa-sigma clipped mean and (truncation-corrected) standard deviation of
@@ -230,6 +234,23 @@ void BinMeans(const cv::Mat1w& frame, int bin_px, cv::Mat1f* means, std::vector<
   scratch->assign(frame.cols, 0.0f);
   float* acc = scratch->data();
   const int full = frame.cols / bin_px;  // bins with all bin_px columns
+  if (bin_px == 2) {
+    // The detector's default: two rows at a time, integer sums.
+    for (int by = 0; by < bh; ++by) {
+      const int y0 = 2 * by;
+      float* out = (*means)[by];
+      if (y0 + 1 < frame.rows) {
+        BinPairs2(frame[y0], frame[y0 + 1], full, out);
+        if (full < bw) out[full] = 0.5f * (float(frame(y0, 2 * full)) + float(frame(y0 + 1, 2 * full)));
+      } else {
+        for (int bx = 0; bx < full; ++bx) {
+          out[bx] = 0.5f * (float(frame(y0, 2 * bx)) + float(frame(y0, 2 * bx + 1)));
+        }
+        if (full < bw) out[full] = float(frame(y0, 2 * full));
+      }
+    }
+    return;
+  }
   for (int by = 0; by < bh; ++by) {
     const int y0 = by * bin_px;
     const int y1 = std::min(frame.rows, y0 + bin_px);
@@ -286,10 +307,12 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
   const int ny = mesh->cells_y_;
   mesh->level_dn_.assign(nx * ny, 0.0f);
   mesh->noise_dn_.assign(nx * ny, 0.0f);
+  mesh->level_spread_dn_.assign(nx * ny, 0.0f);
   const double clip = options.clip_sigma;
   const double std_ratio = TruncatedGaussianStdRatio(clip);
   std::vector<float>& subset = mesh->scratch_;
   std::vector<float>& differences = mesh->scratch2_;
+  std::vector<float>& values = mesh->scratch3_;
   const int grid = std::max(1, static_cast<int>(std::sqrt(double(kStartSubsetSize))));
   for (int j = 0; j < ny; ++j) {
     for (int i = 0; i < nx; ++i) {
@@ -304,9 +327,16 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
       }
       double start, start_scale, centre, spread;
       MedianAndScale(&subset, &start, &start_scale);
+      // The cell's bins in one contiguous buffer: each clipping pass is then
+      // one vectorized sweep over data in L1.
+      if (values.size() < static_cast<size_t>(cw) * ch) values.resize(static_cast<size_t>(cw) * ch);
+      for (int y = by0; y < by1; ++y) {
+        std::copy(bins[y] + bx0, bins[y] + bx1, values.data() + static_cast<size_t>(y - by0) * cw);
+      }
+      const int n_values = cw * ch;
       ClippedStats(start, start_scale, options.clip_iterations, clip, std_ratio,
                    [&](float c, float half, ClipSums* sums) {
-                     for (int y = by0; y < by1; ++y) AccumulateClipped(bins[y] + bx0, cw, c, half, sums);
+                     AccumulateClipped(values.data(), n_values, c, half, sums);
                    },
                    &centre, &spread);
       // Noise from the differences of horizontally adjacent pixels on every
@@ -328,21 +358,33 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
         }
         double d_start, d_scale, d_mean, d_sigma;
         MedianAndScale(&differences, &d_start, &d_scale);
+        // One allocation for the cell's differences (resize only grows; the
+        // values are written, not value-initialized, once it has grown).
+        int sampled_rows = 0;
+        for (int y = y0 + step / 2; y < y1; y += step) ++sampled_rows;
+        const size_t needed = static_cast<size_t>(sampled_rows) * (x1 - x0 - 1);
+        if (values.size() < needed) values.resize(needed);
+        size_t at = 0;
+        for (int y = y0 + step / 2; y < y1; y += step) {
+          PixelDifferences(frame[y] + x0, x1 - x0, values.data() + at);
+          at += x1 - x0 - 1;
+        }
+        const int n_values = static_cast<int>(needed);
         ClippedStats(d_start, d_scale, options.clip_iterations, clip, std_ratio,
                      [&](float c, float half, ClipSums* sums) {
-                       for (int y = y0 + step / 2; y < y1; y += step) {
-                         AccumulateClippedPixelDifferences(frame[y] + x0, x1 - x0, c, half, sums);
-                       }
+                       AccumulateClipped(values.data(), n_values, c, half, sums);
                      },
                      &d_mean, &d_sigma);
         sigma = d_sigma / std::numbers::sqrt2;
       }
       mesh->level_dn_[j * nx + i] = static_cast<float>(centre);
+      mesh->level_spread_dn_[j * nx + i] = static_cast<float>(spread);
       mesh->noise_dn_[j * nx + i] = static_cast<float>(std::max(sigma, kQuantizationNoiseDn));
     }
   }
   MedianFilterGrid(&mesh->level_dn_, nx, ny, options.median_filter_cells, &subset);
   MedianFilterGrid(&mesh->noise_dn_, nx, ny, options.median_filter_cells, &subset);
+  MedianFilterGrid(&mesh->level_spread_dn_, nx, ny, options.median_filter_cells, &subset);
 }
 
 void EstimateBackground(const cv::Mat1w& frame, const BackgroundOptions& options,

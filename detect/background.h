@@ -47,6 +47,9 @@ class BackgroundMesh {
   // Node values, row-major (cells_y x cells_x) [DN].
   const std::vector<float>& level_dn() const { return level_dn_; }
   const std::vector<float>& noise_dn() const { return noise_dn_; }
+  // Clipped standard deviation of the cell's bin means [DN]: their noise and
+  // the clutter inside the cell (the spread the level was clipped with).
+  const std::vector<float>& level_spread_dn() const { return level_spread_dn_; }
   // Cell boundaries [px], cells + 1 of them along each axis.
   const std::vector<int>& edge_x_px() const { return edge_x_px_; }
   const std::vector<int>& edge_y_px() const { return edge_y_px_; }
@@ -71,6 +74,7 @@ class BackgroundMesh {
   int cells_y_ = 0;
   std::vector<float> level_dn_;
   std::vector<float> noise_dn_;
+  std::vector<float> level_spread_dn_;
   std::vector<float> node_x_px_;
   std::vector<float> node_y_px_;
   std::vector<int> edge_x_px_;  // cells_x_ + 1 cell boundaries [px]
@@ -81,6 +85,7 @@ class BackgroundMesh {
   cv::Mat1f bins_;
   std::vector<float> scratch_;
   std::vector<float> scratch2_;
+  std::vector<float> scratch3_;
 };
 
 // Fills `mesh` for `frame` (reusing its buffers). Throws InputError if the

@@ -3,8 +3,11 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "core/config_reader.h"
@@ -12,6 +15,13 @@
 #include "detect/psf_model.h"
 
 namespace irtrack::detect {
+
+struct CurvatureScratch {
+  cv::Mat1f clipped, curvature_input;
+  std::vector<int> node_row;
+  std::vector<float> half_rows, ceiling_rows, lo, mid, hi, node_xx, node_yy, vsmall, vbig, grid_xx, grid_yy, row_xx, row_yy;
+  std::vector<double> psmall, pbig;
+};
 
 namespace {
 
@@ -37,29 +47,26 @@ void CheckRange(const char* name, double value, double min, double max) {
 // The symmetric filter taps are half = (k[r], k[r+1], ..., k[2r]) (centre
 // first); a radius known at compile time lets the compiler keep all taps in
 // registers and vectorize over x.
+// The row filter runs on a float copy of the row padded with R copies of
+// its end pixels on each side (edge pixels repeated), so the taps need no
+// clamps and each pixel is converted once.
 template <int R>
-__attribute__((always_inline)) inline void RowFilterFixed(const std::uint16_t* in, int width,
-                                                          const float* half, float* out) {
-  auto at = [&](int x) { return static_cast<float>(in[std::clamp(x, 0, width - 1)]); };
-  const int lo = std::min(R, width);
-  const int hi = std::max(lo, width - R);
-  for (int x = 0; x < lo; ++x) {
-    float acc = half[0] * at(x);
-    for (int j = 1; j <= R; ++j) acc += half[j] * (at(x - j) + at(x + j));
+__attribute__((always_inline)) inline void RowFilterFixed(const float* __restrict padded,
+                                                          int width, const float* half,
+                                                          float* __restrict out) {
+  const float* in = padded + R;
+  for (int x = 0; x < width; ++x) {
+    float acc = half[0] * in[x];
+    for (int j = 1; j <= R; ++j) acc += half[j] * (in[x - j] + in[x + j]);
     out[x] = acc;
   }
-  for (int x = lo; x < hi; ++x) {
-    float acc = half[0] * static_cast<float>(in[x]);
-    for (int j = 1; j <= R; ++j) {
-      acc += half[j] * (static_cast<float>(in[x - j]) + static_cast<float>(in[x + j]));
-    }
-    out[x] = acc;
-  }
-  for (int x = hi; x < width; ++x) {
-    float acc = half[0] * at(x);
-    for (int j = 1; j <= R; ++j) acc += half[j] * (at(x - j) + at(x + j));
-    out[x] = acc;
-  }
+}
+
+__attribute__((target_clones("avx2", "default"))) void PadRow(const std::uint16_t* in, int width,
+                                                                int pad, float* out) {
+  for (int j = 0; j < pad; ++j) out[j] = static_cast<float>(in[0]);
+  for (int x = 0; x < width; ++x) out[pad + x] = static_cast<float>(in[x]);
+  for (int j = 0; j < pad; ++j) out[pad + width + j] = static_cast<float>(in[width - 1]);
 }
 
 template <int R>
@@ -73,15 +80,13 @@ __attribute__((always_inline)) inline void ColumnFilterFixed(const float* const*
 }
 
 // Any radius (beyond the unrolled ones).
-__attribute__((always_inline)) inline void RowFilterAny(const std::uint16_t* in, int width,
+__attribute__((always_inline)) inline void RowFilterAny(const float* padded, int width,
                                                         const float* half, int radius,
                                                         float* out) {
+  const float* in = padded + radius;
   for (int x = 0; x < width; ++x) {
-    float acc = half[0] * static_cast<float>(in[x]);
-    for (int j = 1; j <= radius; ++j) {
-      acc += half[j] * (static_cast<float>(in[std::max(0, x - j)]) +
-                        static_cast<float>(in[std::min(width - 1, x + j)]));
-    }
+    float acc = half[0] * in[x];
+    for (int j = 1; j <= radius; ++j) acc += half[j] * (in[x - j] + in[x + j]);
     out[x] = acc;
   }
 }
@@ -96,9 +101,9 @@ __attribute__((always_inline)) inline void ColumnFilterAny(const float* const* r
   }
 }
 
-__attribute__((target_clones("avx2", "default"))) void RowFilter(const std::uint16_t* in,
-                                                                   int width, const float* half,
-                                                                   int radius, float* out) {
+__attribute__((target_clones("avx2", "default"))) void RowFilter(const float* in, int width,
+                                                                   const float* half, int radius,
+                                                                   float* out) {
   switch (radius) {
     case 1: return RowFilterFixed<1>(in, width, half, out);
     case 2: return RowFilterFixed<2>(in, width, half, out);
@@ -183,6 +188,315 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
   }
 }
 
+// Second moment [px^2] per axis, about a pixel, of the weights with which
+// the annulus mean at that pixel averages the frame: the ring of bins
+// (half-widths h outside, i inside, along this axis; the other axis's
+// half-widths hy, iy), each bin's own pixels, and the bilinear
+// interpolation between bin centres (averaged over the pixel phases).
+double RingMomentPx2(int h, int i, int hy, int iy, int bin) {
+  auto sum_x2 = [](int hx, int hy_) {  // sum of x^2 over a (2hx+1)(2hy+1) box of bins
+    return double(2 * hy_ + 1) * hx * (hx + 1) * (2 * hx + 1) / 3.0;
+  };
+  const double n = double(2 * h + 1) * (2 * hy + 1) - double(2 * i + 1) * (2 * iy + 1);
+  if (n <= 0.0) return 0.0;
+  const double ring_bins2 = (sum_x2(h, hy) - sum_x2(i, iy)) / n;
+  double interpolation = 0.0;  // mean of t (1 - t) bin^2 over the pixel phases
+  for (int p = 0; p < bin; ++p) {
+    const double t = (p + 0.5) / bin - 0.5;
+    const double f = t < 0.0 ? t + 1.0 : t;
+    interpolation += f * (1.0 - f);
+  }
+  interpolation *= double(bin) * bin / bin;
+  return ring_bins2 * bin * bin + (double(bin) * bin - 1.0) / 12.0 + interpolation;
+}
+
+// Removes the background curvature the annulus mean carries: for a locally
+// quadratic background b the matched filter sees b plus half its second
+// derivatives times the kernel's second moment, the annulus mean b plus half
+// of them times the ring's (~25 px^2 per axis for the default ring), so
+// clutter peaks and ridges leave a positive residual. The second derivatives
+// come from nested boxes of bins:
+//   b_xx / 2 = (mean over (2W+1)^2 bins - mean over (2w+1) x (2W+1)) / (m_W - m_w),
+// m the per-axis second moment of a box, w = W / 2 (b_yy likewise), on the
+// clipped bins (ClipBins: sources, hot and dead pixels do not enter). They
+// are evaluated every kCurvatureStrideBins bins (they are smooth on the box
+// scale) and interpolated bilinearly. The boxes stay inside the frame (their
+// centre is clamped, so near the edges the curvature is the one a few bins
+// in).
+constexpr int kCurvatureStrideBins = 4;
+// The curvature's input is capped at the mesh level + this many times the
+// cell's spread of bin means (noise and clutter): far above any clutter of
+// the cell, far below a saturated plume.
+constexpr double kCurvatureCeilingSpreads = 6.0;
+
+// Sorts three values in place (min, median, max).
+inline void Sort3(float& a, float& b, float& c) {
+  const float lo = std::min(a, b), hi = std::max(a, b);
+  a = std::min(lo, c);
+  const float m = std::max(lo, c);
+  b = std::min(m, hi);
+  c = std::max(m, hi);
+}
+
+// out = min(values, centre + half, ceiling).
+__attribute__((target_clones("avx2", "default"))) void CapRow(const float* values,
+                                                                const float* centre,
+                                                                const float* half,
+                                                                const float* ceiling, int n,
+                                                                float* out) {
+  for (int x = 0; x < n; ++x) {
+    out[x] = std::min(values[x], std::min(centre[x] + half[x], ceiling[x]));
+  }
+}
+
+// out[4 i + q] = nodes[i] + (q / 4) (nodes[i + 1] - nodes[i]) for i < intervals.
+__attribute__((target_clones("avx2", "default"))) void UpsampleStride4(
+    const float* __restrict nodes, int intervals, float* __restrict out) {
+  for (int i = 0; i < intervals; ++i) {
+    const float a = nodes[i], d = nodes[i + 1] - nodes[i];
+    out[4 * i] = a;
+    out[4 * i + 1] = a + 0.25f * d;
+    out[4 * i + 2] = a + 0.5f * d;
+    out[4 * i + 3] = a + 0.75f * d;
+  }
+}
+
+// a -= k (cxx + cyy).
+__attribute__((target_clones("avx2", "default"))) void SubtractCurvature(
+    const float* __restrict cxx, const float* __restrict cyy, int n, float k,
+    float* __restrict a) {
+  for (int x = 0; x < n; ++x) a[x] -= k * (cxx[x] + cyy[x]);
+}
+
+__attribute__((target_clones("avx2", "default"))) void LerpNodes(const float* a, const float* b,
+                                                                   float f, int n, float* out) {
+  const float g = 1.0f - f;
+  for (int x = 0; x < n; ++x) out[x] = g * a[x] + f * b[x];
+}
+
+// The three sorted values of each column of three rows.
+__attribute__((target_clones("avx2", "default"))) void SortColumns3(
+    const float* __restrict r0, const float* __restrict r1, const float* __restrict r2, int n,
+    float* __restrict lo, float* __restrict mid, float* __restrict hi) {
+  for (int x = 0; x < n; ++x) {
+    const float a = r0[x], b = r1[x], c = r2[x];
+    const float l = std::min(a, b), h = std::max(a, b);
+    lo[x] = std::min(l, c);
+    const float m = std::max(l, c);
+    mid[x] = std::min(m, h);
+    hi[x] = std::max(m, h);
+  }
+}
+
+// out[x] = clamp(row[x], m - half[x], m + half[x]), m the median of the 3 x 3
+// values around x, from the sorted columns (exact median of 9: the median
+// of max(lows), median(mids), min(highs)). Columns 0 and n - 1 are done by
+// the caller.
+__attribute__((target_clones("avx2", "default"))) void ClipToMedian9(
+    const float* row, const float* lo, const float* mid, const float* hi, const float* half,
+    int n, float* out) {
+  for (int x = 1; x < n - 1; ++x) {
+    const float a = std::max(std::max(lo[x - 1], lo[x]), lo[x + 1]);
+    const float c = std::min(std::min(hi[x - 1], hi[x]), hi[x + 1]);
+    float m0 = mid[x - 1], m1 = mid[x], m2 = mid[x + 1];
+    Sort3(m0, m1, m2);
+    float p = a, q = m1, r = c;
+    Sort3(p, q, r);
+    out[x] = std::clamp(row[x], q - half[x], q + half[x]);
+  }
+}
+
+
+__attribute__((target_clones("avx2", "default"))) void AddRow(const float* row, int n,
+                                                                float* acc) {
+  for (int x = 0; x < n; ++x) acc[x] += row[x];
+}
+
+
+// The bins the local background and its curvature are computed from, each
+// clipped to the median of its 3 x 3 neighbourhood +- clip_sigma times the
+// noise of a bin mean (the mesh noise at the nearest node / bin): a dead or
+// hot pixel or a point source in a bin (PSF sigma below ~1.5 bins) does not
+// reach the annulus means around it (a dead pixel in the ring would lower
+// the background of ~100 pixels by ~1 sigma and put a ring of false
+// detections around it), while the smooth clutter passes untouched.
+void ClipBins(const cv::Mat1f& bins, const BackgroundMesh& mesh, double clip_sigma, int bin,
+              CurvatureScratch* scratch) {
+  CurvatureScratch& cs = *scratch;
+  const int bw = bins.cols, bh = bins.rows;
+  cs.clipped.create(bh, bw);
+  cs.lo.resize(3 * static_cast<size_t>(bw));
+  cs.mid.resize(cs.lo.size());
+  cs.hi.resize(cs.lo.size());
+  const std::vector<float>& nx_px = mesh.node_x_px();
+  const std::vector<float>& ny_px = mesh.node_y_px();
+  const int cells_x = mesh.cells_x(), cells_y = mesh.cells_y();
+  // Per mesh row of nodes, at every bin column (nearest node): the clip
+  // half-width and the ceiling of the curvature's input (CorrectCurvature).
+  cs.half_rows.resize(static_cast<size_t>(cells_y) * bw);
+  cs.ceiling_rows.resize(cs.half_rows.size());
+  for (int nj = 0; nj < cells_y; ++nj) {
+    int ni = 0;
+    for (int bx = 0; bx < bw; ++bx) {
+      const double u_px = (bx + 0.5) * bin - 0.5;
+      while (ni + 1 < cells_x && std::fabs(nx_px[ni + 1] - u_px) < std::fabs(nx_px[ni] - u_px)) ++ni;
+      const int k = nj * cells_x + ni;
+      cs.half_rows[static_cast<size_t>(nj) * bw + bx] =
+          static_cast<float>(clip_sigma * mesh.noise_dn()[k] / bin);
+      cs.ceiling_rows[static_cast<size_t>(nj) * bw + bx] =
+          static_cast<float>(mesh.level_dn()[k] + kCurvatureCeilingSpreads * mesh.level_spread_dn()[k]);
+    }
+  }
+  cs.node_row.resize(bh);
+  int nj = 0;
+  for (int by = 0; by < bh; ++by) {
+    const double v_px = (by + 0.5) * bin - 0.5;
+    while (nj + 1 < cells_y && std::fabs(ny_px[nj + 1] - v_px) < std::fabs(ny_px[nj] - v_px)) ++nj;
+    cs.node_row[by] = nj;
+  }
+  for (int by = 0; by < bh; ++by) {
+    const float* half = cs.half_rows.data() + static_cast<size_t>(cs.node_row[by]) * bw;
+    const float* r0 = bins[std::max(0, by - 1)];
+    const float* r1 = bins[by];
+    const float* r2 = bins[std::min(bh - 1, by + 1)];
+    float* lo = cs.lo.data();
+    float* mid = cs.mid.data();
+    float* hi = cs.hi.data();
+    SortColumns3(r0, r1, r2, bw, lo, mid, hi);
+    float* out = cs.clipped[by];
+    if (bw >= 3) ClipToMedian9(r1, lo, mid, hi, half, bw, out);
+    // The first and last columns: the median of their 2 x 3 neighbourhood's
+    // 3 x 3 with the edge column repeated.
+    for (const int x : {0, bw - 1}) {
+      float v[9];
+      int n = 0;
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int q = std::clamp(x + dx, 0, bw - 1);
+        v[n++] = r0[q];
+        v[n++] = r1[q];
+        v[n++] = r2[q];
+      }
+      std::nth_element(v, v + 4, v + 9);
+      out[x] = std::clamp(r1[x], v[4] - half[x], v[4] + half[x]);
+    }
+  }
+}
+
+void CorrectCurvature(const cv::Mat1f& bins, int inner, int outer, int bin, int box_bins,
+                      double kernel_moment_px2, CurvatureScratch* scratch, cv::Mat1f* annulus) {
+  const int bw = annulus->cols, bh = annulus->rows;
+  const int big = std::min({box_bins, (bw - 1) / 2, (bh - 1) / 2});
+  const int small = big / 2;
+  if (big < 2 || small < 1) return;
+  CurvatureScratch& cs = *scratch;
+  // The curvature's input: the clipped bins, also capped at the annulus
+  // mean + clip_sigma noise (the annulus of a compact source's own bins
+  // excludes it, so a source wider than a bin does not enter either) and at
+  // the mesh level + kCurvatureCeilingSpreads times the cell's spread (the
+  // core of a saturated plume, whose annulus it fills).
+  cs.curvature_input.create(bh, bw);
+  for (int by = 0; by < bh; ++by) {
+    const size_t row = static_cast<size_t>(cs.node_row[by]) * bw;
+    CapRow(bins[by], (*annulus)[by], cs.half_rows.data() + row, cs.ceiling_rows.data() + row, bw,
+           cs.curvature_input[by]);
+  }
+  const cv::Mat1f& clipped = cs.curvature_input;
+  auto moment_px2 = [&](int h) { return double(bin) * bin * h * (h + 1) / 3.0; };
+  const double dm = moment_px2(big) - moment_px2(small);
+  const int stride = kCurvatureStrideBins;
+  const int nx = (bw - 1 + stride - 1) / stride + 1, ny = (bh - 1 + stride - 1) / stride + 1;
+  auto node = [&](int i, int n) { return std::min(i * stride, n - 1); };
+  cs.grid_xx.resize(static_cast<size_t>(nx) * ny);
+  cs.grid_yy.resize(cs.grid_xx.size());
+  cs.vsmall.resize(bw);
+  cs.vbig.resize(bw);
+  cs.psmall.resize(bw + 1);
+  cs.pbig.resize(bw + 1);
+  const double n_full = double(2 * big + 1) * (2 * big + 1);
+  const double n_narrow = double(2 * small + 1) * (2 * big + 1);
+  for (int j = 0; j < ny; ++j) {
+    const int by = std::clamp(node(j, bh), big, bh - 1 - big);
+    // Column sums over 2w+1 and 2W+1 rows, then their prefix sums along x.
+    std::fill(cs.vsmall.begin(), cs.vsmall.end(), 0.0f);
+    for (int y = by - small; y <= by + small; ++y) AddRow(clipped[y], bw, cs.vsmall.data());
+    cs.vbig = cs.vsmall;
+    for (int y = by - big; y < by - small; ++y) AddRow(clipped[y], bw, cs.vbig.data());
+    for (int y = by + small + 1; y <= by + big; ++y) AddRow(clipped[y], bw, cs.vbig.data());
+    cs.psmall[0] = cs.pbig[0] = 0.0;
+    for (int x = 0; x < bw; ++x) {
+      cs.psmall[x + 1] = cs.psmall[x] + cs.vsmall[x];
+      cs.pbig[x + 1] = cs.pbig[x] + cs.vbig[x];
+    }
+    for (int i = 0; i < nx; ++i) {
+      const int bx = std::clamp(node(i, bw), big, bw - 1 - big);
+      const double full = (cs.pbig[bx + big + 1] - cs.pbig[bx - big]) / n_full;
+      const double narrow_x = (cs.pbig[bx + small + 1] - cs.pbig[bx - small]) / n_narrow;
+      const double narrow_y = (cs.psmall[bx + big + 1] - cs.psmall[bx - big]) / n_narrow;
+      cs.grid_xx[j * nx + i] = static_cast<float>((full - narrow_x) / dm);
+      cs.grid_yy[j * nx + i] = static_cast<float>((full - narrow_y) / dm);
+    }
+  }
+  std::vector<float>* grid_xx = &cs.grid_xx;
+  std::vector<float>* grid_yy = &cs.grid_yy;
+  std::vector<float>* row_xx = &cs.row_xx;
+  std::vector<float>* row_yy = &cs.row_yy;
+  // The ring's moment less the kernel's, per axis: one value inside, the
+  // shrunken ring's near the edges (AnnulusMeans).
+  auto excess = [&](int b, int n, int other_b, int other_n) {
+    const int h = std::min({outer, b, n - 1 - b});
+    const int ho = std::min({outer, other_b, other_n - 1 - other_b});
+    return RingMomentPx2(h, std::min(inner, h), ho, std::min(inner, ho), bin) - kernel_moment_px2;
+  };
+  const float interior = static_cast<float>(excess(outer, 2 * outer + 1, outer, 2 * outer + 1));
+  row_xx->resize(static_cast<size_t>(nx) * stride + 1);
+  row_yy->resize(row_xx->size());
+  std::vector<float>& node_xx = cs.node_xx;
+  std::vector<float>& node_yy = cs.node_yy;
+  node_xx.resize(nx);
+  node_yy.resize(nx);
+  for (int by = 0; by < bh; ++by) {
+    const int j = std::min(by / stride, std::max(0, ny - 2));
+    const int j1 = std::min(j + 1, ny - 1);
+    const float fy = j1 == j ? 0.0f
+                             : static_cast<float>(by - node(j, bh)) / (node(j1, bh) - node(j, bh));
+    // The curvatures of this bin row at every bin, linear between nodes.
+    float* cxx = row_xx->data();
+    float* cyy = row_yy->data();
+    LerpNodes(grid_xx->data() + static_cast<size_t>(j) * nx, grid_xx->data() + static_cast<size_t>(j1) * nx,
+             fy, nx, node_xx.data());
+    LerpNodes(grid_yy->data() + static_cast<size_t>(j) * nx, grid_yy->data() + static_cast<size_t>(j1) * nx,
+             fy, nx, node_yy.data());
+    const int full = std::min(nx - 1, (bw - 1) / stride);  // intervals of stride bins
+    UpsampleStride4(node_xx.data(), full, cxx);
+    UpsampleStride4(node_yy.data(), full, cyy);
+    for (int i = full; i < nx; ++i) {
+      if (i + 1 == nx) {
+        cxx[node(i, bw)] = node_xx[i];
+        cyy[node(i, bw)] = node_yy[i];
+        break;
+      }
+      const int x0 = node(i, bw), x1 = node(i + 1, bw);
+      for (int x = x0; x < x1; ++x) {
+        const float f = static_cast<float>(x - x0) / static_cast<float>(x1 - x0);
+        cxx[x] = node_xx[i] + f * (node_xx[i + 1] - node_xx[i]);
+        cyy[x] = node_yy[i] + f * (node_yy[i + 1] - node_yy[i]);
+      }
+    }
+    float* a = (*annulus)[by];
+    const bool edge_row = by < outer || by + outer >= bh;
+    if (!edge_row && bw > 2 * outer) {
+      SubtractCurvature(cxx + outer, cyy + outer, bw - 2 * outer, interior, a + outer);
+    }
+    for (int bx = 0; bx < bw; ++bx) {
+      if (!edge_row && bx >= outer && bx < bw - outer) {
+        bx = bw - outer - 1;
+        continue;
+      }
+      a[bx] -= static_cast<float>(excess(bx, bw, by, bh) * cxx[bx] + excess(by, bh, bx, bw) * cyy[bx]);
+    }
+  }
+}
+
 // Linear interpolation along one row of values given at x = x0 + k * step
 // (constant beyond the first and last): the node index and weight of each x
 // are computed once per frame, the row is then a gather and a lerp.
@@ -219,20 +533,7 @@ __attribute__((target_clones("avx2", "default"))) void LerpRows(const float* a, 
   for (int x = 0; x < width; ++x) out[x] = g * a[x] + f * b[x];
 }
 
-__attribute__((target_clones("avx2", "default"))) void MultiplyRow(const float* factor,
-                                                                     int width, float* row) {
-  for (int x = 0; x < width; ++x) row[x] *= factor[x];
-}
 
-// The local-background compensation, in model SNR units:
-// snr = (filtered - scale * background) * inv_norm / noise.
-__attribute__((target_clones("avx2", "default"))) void CompensateToSnr(
-    const float* background, const float* noise, int width, float scale, float inv_norm,
-    const float* filtered, float* snr) {
-  for (int x = 0; x < width; ++x) {
-    snr[x] = (filtered[x] - scale * background[x]) * inv_norm / noise[x];
-  }
-}
 
 // mask = snr > threshold * calibration; returns whether any is set.
 __attribute__((target_clones("avx2", "default"))) bool ThresholdSnr(const float* snr,
@@ -312,6 +613,56 @@ void InterpolateRow(const BackgroundMesh& mesh, const std::vector<float>& values
   for (int x = last; x < width; ++x) row[x] = v_last;
 }
 
+// Linear interpolation of values given at the centres of 2-px bins
+// (x = 2k + 0.5) to every pixel of a row, constant beyond the first and
+// last centres: the weights are 3/4 and 1/4 in turn, so no gather is
+// needed. Equal to InterpolateWithWeights for bin 2.
+__attribute__((target_clones("avx2", "default"))) void UpsampleBins2(
+    const float* __restrict values, int count, int width, float* __restrict row) {
+  if (count < 2) {
+    for (int x = 0; x < width; ++x) row[x] = values[0];
+    return;
+  }
+  row[0] = values[0];
+  // Pixels 2k + 1 and 2k + 2 lie between centres k and k + 1.
+  const int pairs = std::min(count - 1, (width - 1) / 2);
+  float* __restrict out = row + 1;
+  for (int k = 0; k < pairs; ++k) {
+    const float a = values[k], b = values[k + 1];
+    out[2 * k] = 0.75f * a + 0.25f * b;
+    out[2 * k + 1] = 0.25f * a + 0.75f * b;
+  }
+  for (int x = 2 * pairs + 1; x < width; ++x) {
+    // Beyond the last centre (or the odd last pixel before it).
+    const double t = (x - 0.5) / 2.0;
+    const int k = std::min(count - 2, static_cast<int>(t));
+    const float f = static_cast<float>(std::min(1.0, t - k));
+    row[x] = values[k] + f * (values[k + 1] - values[k]);
+  }
+}
+
+// One row of the filtered SNR, fused: local background and noise are linear
+// in y between two pre-interpolated rows, the noise is inflated near the
+// edges (inflation), and
+//   snr = (filtered - scale * background) * inv_norm / noise.
+// Returns the row's largest SNR (a row below the threshold cannot hold a hit).
+__attribute__((target_clones("avx2", "default"))) float SnrRow(
+    const float* filtered, const float* b0, const float* b1, float fb, const float* n0,
+    const float* n1, float fn, const float* inflation, int width, float scale, float inv_norm,
+    float* snr) {
+  const float gb = 1.0f - fb, gn = 1.0f - fn;
+  float highest = -std::numeric_limits<float>::infinity();
+#pragma omp simd reduction(max : highest)
+  for (int x = 0; x < width; ++x) {
+    const float background = gb * b0[x] + fb * b1[x];
+    const float noise = (gn * n0[x] + fn * n1[x]) * inflation[x];
+    const float v = (filtered[x] - scale * background) * inv_norm / noise;
+    snr[x] = v;
+    highest = std::max(highest, v);
+  }
+  return highest;
+}
+
 }  // namespace
 
 void DetectOptions::Validate() const {
@@ -334,9 +685,16 @@ void DetectOptions::Validate() const {
   CheckRange("footprint_sigma_floor_px", footprint_sigma_floor_px, 0.0, 100.0);
   CheckRange("sharp_reject_sigma", sharp_reject_sigma, 0.0, 1e6);
   CheckRange("max_sources_per_frame", max_sources_per_frame, 1, 100000);
+  CheckRange("curvature_box_bins", curvature_box_bins, 0, 64);
+  CheckRange("shape_chi2_sigma", shape_chi2_sigma, 0.0, 1e6);
 }
 
-CentroidDetector::CentroidDetector(const DetectOptions& options) : options_(options) {
+CentroidDetector::~CentroidDetector() = default;
+CentroidDetector::CentroidDetector(CentroidDetector&&) noexcept = default;
+CentroidDetector& CentroidDetector::operator=(CentroidDetector&&) noexcept = default;
+
+CentroidDetector::CentroidDetector(const DetectOptions& options)
+    : options_(options), curvature_(std::make_unique<CurvatureScratch>()) {
   options_.Validate();
 }
 
@@ -365,23 +723,39 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   // white noise of unit variance, is sqrt(sum k^2 ^2 + sum(k)^4 / annulus).
   const double kernel_sum = sum * sum;
   double annulus_px = 0.0;
-  AnnulusMeans(bin_means_, inner, outer, double(bin) * bin, sum2 * sum2,
+  ClipBins(bin_means_, mesh_, options_.background.clip_sigma, bin, curvature_.get());
+  AnnulusMeans(curvature_->clipped, inner, outer, double(bin) * bin, sum2 * sum2,
                kernel_sum * kernel_sum, &bin_integral_, &annulus_, &inflation_, &annulus_px);
+  if (options_.curvature_box_bins > 0) {
+    double m2 = 0.0;  // the 1-D kernel's second moment [px^2]
+    for (int j = 0; j < taps; ++j) m2 += kernel_[j] * double(j - radius) * (j - radius);
+    CorrectCurvature(curvature_->clipped, inner, outer, bin, options_.curvature_box_bins,
+                     m2 / sum, curvature_.get(), &annulus_);
+  }
   const double norm = std::sqrt(sum2 * sum2 + kernel_sum * kernel_sum / annulus_px);
   annulus_px_ = annulus_px;
   bin_px_ = bin;
 
   ring_.resize(static_cast<size_t>(taps) * width);
   column_out_.resize(width);
+  padded_row_.resize(width + 2 * static_cast<size_t>(radius));
   noise_row_.resize(width);
   background_row_.resize(width);
   inflation_row_.resize(width);
   calibration_row_.resize(width);
   if (mask_.rows != height || mask_.cols != width) {
     mask_.create(height, width);
-    snr_.create(height, width);
+    mask_.setTo(0);
+    mask_dirty_.assign(height, 0);
   }
+  // The SNR rows the later steps read (the calibration's sample rows and the
+  // rows that may hold a hit) are kept; the others are overwritten.
+  snr_pool_.resize(static_cast<size_t>(height + 1) * width);
+  snr_rows_.assign(height, nullptr);
+  row_max_snr_.assign(height, -std::numeric_limits<float>::infinity());
   row_hit_.assign(height, 0);
+  MarkSampleRows(height);
+  float* free_row = snr_pool_.data();
 
   const float scale = static_cast<float>(kernel_sum);
   const float inv_norm = static_cast<float>(1.0 / norm);
@@ -393,61 +767,86 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     InterpolateRow(mesh_, mesh_.noise_dn(), static_cast<int>(mesh_.node_y_px()[j]), width,
                    noise_rows_.data() + static_cast<size_t>(j) * width);
   }
-  // Two bin rows of the local background (and of the noise inflation)
-  // interpolated along x, cached.
-  bin_rows_.resize(4 * static_cast<size_t>(width));
+  // Local background and noise inflation along x from a row of bins; bin 2
+  // (the default) needs no gather.
   InterpolationWeights(annulus_.cols, bin_centre0, bin, width, &bin_index_, &bin_weight_);
-  int cached[2] = {-1, -1};
-  auto cache_bin_row = [&](int by) {
-    const int k = by % 2;
-    if (cached[k] != by) {
-      InterpolateWithWeights(annulus_[by], bin_index_.data(), bin_weight_.data(), width,
-                             bin_rows_.data() + static_cast<size_t>(k) * width, annulus_.cols);
-      InterpolateWithWeights(inflation_[by], bin_index_.data(), bin_weight_.data(), width,
-                             bin_rows_.data() + static_cast<size_t>(k + 2) * width,
+  auto bins_to_row = [&](const float* values, float* row) {
+    if (bin == 2) {
+      UpsampleBins2(values, annulus_.cols, width, row);
+    } else {
+      InterpolateWithWeights(values, bin_index_.data(), bin_weight_.data(), width, row,
                              annulus_.cols);
-      cached[k] = by;
     }
   };
+  // Away from the top and bottom edges the inflation depends on x only
+  // (AnnulusMeans): one row serves every interior pixel row.
+  const int interior_lo = outer, interior_hi = annulus_.rows - 1 - outer;  // bin rows
+  interior_inflation_.resize(width);
+  if (interior_lo <= interior_hi) bins_to_row(inflation_[interior_lo], interior_inflation_.data());
+  // Two bin rows of the local background (and of the edge inflation)
+  // interpolated along x, cached.
+  bin_rows_.resize(4 * static_cast<size_t>(width));
+  int cached[2] = {-1, -1};
+  int cached_inflation[2] = {-1, -1};
   auto cached_bin_row = [&](int by) -> const float* {
-    cache_bin_row(by);
-    return bin_rows_.data() + static_cast<size_t>(by % 2) * width;
+    float* row = bin_rows_.data() + static_cast<size_t>(by % 2) * width;
+    if (cached[by % 2] != by) {
+      bins_to_row(annulus_[by], row);
+      cached[by % 2] = by;
+    }
+    return row;
   };
   auto cached_inflation_row = [&](int by) -> const float* {
-    cache_bin_row(by);
-    return bin_rows_.data() + static_cast<size_t>(by % 2 + 2) * width;
+    float* row = bin_rows_.data() + static_cast<size_t>(by % 2 + 2) * width;
+    if (cached_inflation[by % 2] != by) {
+      bins_to_row(inflation_[by], row);
+      cached_inflation[by % 2] = by;
+    }
+    return row;
   };
-  std::vector<const float*> rows(taps);
+  rows_.resize(taps);
+  const float thr = static_cast<float>(options_.threshold_snr);
   int filtered_through = -1;
   for (int y = 0; y < height; ++y) {
     const int need = std::min(height - 1, y + radius);
     while (filtered_through < need) {
       ++filtered_through;
-      RowFilter(frame[filtered_through], width, kernel_.data() + radius, radius,
+      PadRow(frame[filtered_through], width, radius, padded_row_.data());
+      RowFilter(padded_row_.data(), width, kernel_.data() + radius, radius,
                 ring_.data() + slot(filtered_through));
     }
     for (int j = 0; j < taps; ++j) {
-      rows[j] = ring_.data() + slot(std::clamp(y + j - radius, 0, height - 1));
+      rows_[j] = ring_.data() + slot(std::clamp(y + j - radius, 0, height - 1));
     }
-    ColumnFilter(rows.data(), width, kernel_.data() + radius, radius, column_out_.data());
+    ColumnFilter(rows_.data(), width, kernel_.data() + radius, radius, column_out_.data());
     // Background and noise rows: linear in y between rows of nodes that
     // were interpolated in x once (two cached bin rows, all mesh rows).
     const double fy_bins = (y - bin_centre0) / bin;
     const int by0 = std::clamp(static_cast<int>(std::floor(fy_bins)), 0, annulus_.rows - 1);
     const int by1 = std::min(annulus_.rows - 1, by0 + 1);
     const float fy = static_cast<float>(std::clamp(fy_bins - by0, 0.0, 1.0));
-    LerpRows(cached_bin_row(by0), cached_bin_row(by1), fy, width, background_row_.data());
     int my0, my1;
     float mfy;
     BackgroundMesh::Bracket(mesh_.node_y_px(), y, &my0, &my1, &mfy);
-    LerpRows(noise_rows_.data() + static_cast<size_t>(my0) * width,
-             noise_rows_.data() + static_cast<size_t>(my1) * width, mfy, width,
-             noise_row_.data());
-    LerpRows(cached_inflation_row(by0), cached_inflation_row(by1), fy, width,
-             inflation_row_.data());
-    MultiplyRow(inflation_row_.data(), width, noise_row_.data());
-    CompensateToSnr(background_row_.data(), noise_row_.data(), width, scale, inv_norm,
-                    column_out_.data(), snr_[y]);
+    const float* inflation = interior_inflation_.data();
+    if (!(by0 >= interior_lo && by1 <= interior_hi)) {
+      LerpRows(cached_inflation_row(by0), cached_inflation_row(by1), fy, width,
+               inflation_row_.data());
+      inflation = inflation_row_.data();
+    }
+    const float* b0 = cached_bin_row(by0);
+    const float* b1 = cached_bin_row(by1);
+    const float highest = SnrRow(column_out_.data(), b0, b1, fy,
+                                 noise_rows_.data() + static_cast<size_t>(my0) * width,
+                                 noise_rows_.data() + static_cast<size_t>(my1) * width, mfy,
+                                 inflation, width, scale, inv_norm, free_row);
+    row_max_snr_[y] = highest;
+    // The calibration scales the threshold by >= 1: a row whose largest
+    // SNR is below threshold_snr holds no hit.
+    if (sample_row_[y] || highest > thr) {
+      snr_rows_[y] = free_row;
+      free_row += width;
+    }
   }
 
   // Calibration: the model SNR's actual spread in each mesh cell (robust,
@@ -455,10 +854,25 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   // and noise the pixel model misses show up here; the threshold is scaled
   // by max(1, spread), so it stays threshold_snr sigma of the real field.
   CalibrateSnr();
-  const float thr = static_cast<float>(options_.threshold_snr);
   for (int y = 0; y < height; ++y) {
-    InterpolateRow(mesh_, calibration_, y, width, calibration_row_.data());
-    if (ThresholdSnr(snr_[y], calibration_row_.data(), width, thr, mask_[y])) row_hit_[y] = 1;
+    if (row_max_snr_[y] > thr) {
+      InterpolateRow(mesh_, calibration_, y, width, calibration_row_.data());
+      row_hit_[y] = ThresholdSnr(snr_rows_[y], calibration_row_.data(), width, thr, mask_[y]);
+      mask_dirty_[y] = row_hit_[y];
+    } else if (mask_dirty_[y]) {
+      std::memset(mask_[y], 0, width);
+      mask_dirty_[y] = 0;
+    }
+  }
+}
+
+void CentroidDetector::MarkSampleRows(int height) {
+  sample_row_.assign(height, 0);
+  if (!options_.calibrate_snr) return;
+  const int step = options_.background.sample_step_px;
+  const std::vector<int>& ey = mesh_.edge_y_px();
+  for (int j = 0; j + 1 < static_cast<int>(ey.size()); ++j) {
+    for (int y = ey[j] + step / 2; y < ey[j + 1]; y += step) sample_row_[y] = 1;
   }
 }
 
@@ -471,17 +885,22 @@ void CentroidDetector::CalibrateSnr() {
   const std::vector<int>& ey = mesh_.edge_y_px();
   const double clip = options_.background.clip_sigma;
   const double ratio = TruncatedGaussianStdRatio(clip);
+  std::vector<float>& values = calibration_values_;
   for (int j = 0; j < ny; ++j) {
     for (int i = 0; i < nx; ++i) {
+      // The cell's sampled SNR values in one buffer, then clipped passes.
+      values.clear();
+      for (int y = ey[j] + step / 2; y < ey[j + 1]; y += step) {
+        values.insert(values.end(), snr_rows_[y] + ex[i], snr_rows_[y] + ex[i + 1]);
+      }
+      const int n_values = static_cast<int>(values.size());
       // Start at the model's unit spread, then clip (sources fall out).
       double scale = 1.0, mean = 0.0;
       for (int pass = 0; pass <= options_.background.clip_iterations; ++pass) {
         double s1 = 0.0, s2 = 0.0, n = 0.0;
         const float lo = static_cast<float>(mean - clip * scale);
         const float hi = static_cast<float>(mean + clip * scale);
-        for (int y = ey[j] + step / 2; y < ey[j + 1]; y += step) {
-          SumWithin(snr_[y] + ex[i], ex[i + 1] - ex[i], lo, hi, &s1, &s2, &n);
-        }
+        SumWithin(values.data(), n_values, lo, hi, &s1, &s2, &n);
         if (n < 2.0) break;
         mean = s1 / n;
         scale = std::sqrt(std::max(0.0, s2 / n - mean * mean)) / ratio;
@@ -489,7 +908,6 @@ void CentroidDetector::CalibrateSnr() {
       calibration_[static_cast<size_t>(j) * nx + i] = static_cast<float>(std::max(1.0, scale));
     }
   }
-  std::vector<float> scratch;
   MedianFilterNodes(&calibration_, nx, ny, options_.background.median_filter_cells);
 }
 
@@ -521,7 +939,7 @@ void CentroidDetector::FindPeaks() {
       local.clear();
       for (int ry = by; ry < by + bh; ++ry) {
         const int* lab = labels_.ptr<int>(ry);
-        const float* s = snr_[band_top + ry];
+        const float* s = snr_rows_[band_top + ry];
         for (int rx = bx; rx < bx + bw; ++rx) {
           if (lab[rx] != label) continue;
           const float value = s[rx];
@@ -530,7 +948,7 @@ void CentroidDetector::FindPeaks() {
             const int qy = ry + dy;
             if (qy < 0 || qy >= band_rows) continue;
             const int* qlab = labels_.ptr<int>(qy);
-            const float* qs = snr_[band_top + qy];
+            const float* qs = snr_rows_[band_top + qy];
             for (int dx = -1; dx <= 1; ++dx) {
               const int qx = rx + dx;
               if ((dx == 0 && dy == 0) || qx < 0 || qx >= width || qlab[qx] != label) continue;
@@ -564,7 +982,7 @@ void CentroidDetector::FindPeaks() {
           for (int k = 1; k < steps; ++k) {
             const int sx = static_cast<int>(std::lround(q.x + (p.x - q.x) * double(k) / steps));
             const int sy = static_cast<int>(std::lround(q.y + (p.y - q.y) * double(k) / steps));
-            const float v = mask_(sy, sx) ? snr_(sy, sx) : threshold;
+            const float v = mask_(sy, sx) ? snr_rows_[sy][sx] : threshold;
             lowest = std::min(lowest, v);
           }
           const float dip = std::min(p.snr, q.snr) - lowest;
@@ -806,8 +1224,51 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
   detection->pixel_covariance = fit.covariance_px2;
   detection->flux_e = fit.flux_e;
   detection->snr = fit.flux_e / fit.flux_sigma_e;
+  // A source the point model does not fit (chi2 per degree of freedom
+  // beyond shape_chi2_sigma of its spread, e.g. the fading plume after
+  // burn-out, still compact enough for a PSF fit) has a position error
+  // set by its unknown shape, not by the pixel noise: the covariance is
+  // scaled by the reduced chi2 and grown by the window's second moments in
+  // excess of the PSF's.
+  if (options_.shape_chi2_sigma > 0.0 && fit.dof > 0) {
+    const double reduced = fit.chi2 / fit.dof;
+    if (reduced > 1.0 + options_.shape_chi2_sigma * std::sqrt(2.0 / fit.dof)) {
+      flags |= kFlagShapeMismatch;
+      detection->pixel_covariance =
+          reduced * fit.covariance_px2 + ExcessMoments(w, fit.u_px, fit.v_px, sigma, fit.background_e);
+    }
+  }
   detection->flags = flags;
   return detection->snr >= options_.min_snr;
+}
+
+Eigen::Matrix2d CentroidDetector::ExcessMoments(const PsfWindow& w, double u, double v,
+                                                double sigma_px, double background_e) {
+  // Second moments about (u, v) of the data and of the PSF over the same
+  // pixels; their difference, clipped to positive semi-definite.
+  double sd = 0.0, sm = 0.0;
+  Eigen::Matrix2d md = Eigen::Matrix2d::Zero(), mm = Eigen::Matrix2d::Zero();
+  for (int r = 0; r < w.height_px; ++r) {
+    const double ey = IntegratedGaussian1D(w.y0_px + r, v, sigma_px).value;
+    const double dy = w.y0_px + r - v;
+    for (int c = 0; c < w.width_px; ++c) {
+      const size_t k = static_cast<size_t>(r) * w.width_px + c;
+      if (!w.valid[k]) continue;
+      const double dx = w.x0_px + c - u;
+      const double m = ey * IntegratedGaussian1D(w.x0_px + c, u, sigma_px).value;
+      const double d = w.value_e[k] - background_e;
+      const Eigen::Vector2d e(dx, dy);
+      md += d * e * e.transpose();
+      mm += m * e * e.transpose();
+      sd += d;
+      sm += m;
+    }
+  }
+  if (!(sd > 0.0 && sm > 0.0)) return Eigen::Matrix2d::Zero();
+  const Eigen::Matrix2d excess = md / sd - mm / sm;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(excess);
+  const Eigen::Vector2d lambda = eig.eigenvalues().cwiseMax(0.0);
+  return eig.eigenvectors() * lambda.asDiagonal() * eig.eigenvectors().transpose();
 }
 
 std::vector<Detection> CentroidDetector::Detect(const cv::Mat1w& frame, const FrameInfo& info) {

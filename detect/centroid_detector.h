@@ -11,7 +11,12 @@
 //     interpolated bilinearly between bin centres. A locally linear
 //     background cancels and only its curvature over the annulus (~30 px)
 //     remains; near the frame edges the annulus shrinks symmetrically and
-//     the noise term grows with it. In SNR units
+//     the noise term grows with it. The bins are first clipped to their
+//     3 x 3 median +- clip_sigma of their noise (a dead or hot pixel in the
+//     ring would otherwise shift the background of ~100 pixels), and the
+//     annulus mean is corrected for the background's curvature, measured
+//     with nested boxes of clipped bins (curvature_box_bins): a clutter
+//     peak no longer leaves a positive residual. In SNR units
 //     snr = (k' * d) / (N sqrt(sum k'^2)). For a source centred on a pixel
 //     this is within a few % of the SNR of the optimal flux estimate; on a
 //     pixel corner it loses up to ~25 % at sigma 0.5 px, less at larger
@@ -34,8 +39,12 @@
 //     source much wider than the PSF (a boost-phase plume: bad chi2 and a
 //     footprint rms width above extended_width_ratio * sigma) gets the
 //     background-subtracted intensity centroid of its footprint instead,
-//     flagged extended. Detections whose fitted SNR is below min_snr are
-//     dropped.
+//     flagged extended. A compact source that the point model still does
+//     not fit (chi2 per dof beyond shape_chi2_sigma of its spread: the
+//     plume fading after burn-out, an unresolved pair) is flagged
+//     kFlagShapeMismatch and its covariance is scaled by the reduced chi2
+//     and grown by the window's second moments in excess of the PSF's.
+//     Detections whose fitted SNR is below min_snr are dropped.
 //
 // Output: Detections with u, v [px] in the pixel convention of DESIGN.md,
 // covariance [px^2], flux [e-] and snr = flux / its standard deviation;
@@ -44,6 +53,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -57,6 +67,10 @@ namespace irtrack::detect {
 // resolved (much wider than the PSF, e.g. the boost plume), so its position
 // is the intensity centroid of the footprint, not a PSF fit.
 inline constexpr std::uint32_t kFlagExtended = 1u << 4;
+// Detect-only flag bit: the PSF fit's chi2 shows a source that is not a
+// point (e.g. the plume fading after burn-out, or an unresolved neighbour);
+// the covariance includes the footprint's excess second moments.
+inline constexpr std::uint32_t kFlagShapeMismatch = 1u << 5;
 
 // What the detector knows about a frame: its identity and the static sensor
 // description, never the truth.
@@ -97,11 +111,19 @@ struct DetectOptions {
   // Added in quadrature to the noise-only covariance of a footprint
   // (extended or saturated) centroid: its systematic error [px].
   double footprint_sigma_floor_px = 0.3;
+  // A PSF fit whose chi2 per degree of freedom exceeds 1 by more than this
+  // many of its standard deviations sqrt(2 / dof) is flagged
+  // kFlagShapeMismatch and its covariance grown (0: off).
+  double shape_chi2_sigma = 3.0;
   // Sharp artefacts (hot pixels, cosmic rays): a peak whose four neighbours
   // hold less than any subpixel position of the PSF allows, by more than
   // this many sigma of their noise, is dropped before the fit (0: keep all).
   double sharp_reject_sigma = 5.0;
   int max_sources_per_frame = 64;     // brightest kept when a frame has more
+  // Half-width [bins] of the boxes that measure the background's curvature
+  // (second derivatives), removed from the annulus mean so clutter peaks
+  // and ridges do not become detections; 0 turns the correction off.
+  int curvature_box_bins = 8;
 
   // Throws ConfigError naming the field when a value is out of range.
   void Validate() const;
@@ -109,15 +131,23 @@ struct DetectOptions {
 
 // A detector with its scratch buffers, reused from frame to frame (one per
 // thread). Not thread-safe; DetectCentroids() makes a temporary one.
+struct CurvatureScratch;
+
 class CentroidDetector {
  public:
   explicit CentroidDetector(const DetectOptions& options);
+  ~CentroidDetector();
+  CentroidDetector(CentroidDetector&&) noexcept;
+  CentroidDetector& operator=(CentroidDetector&&) noexcept;
 
   // Throws InputError if the frame is empty or psf_sigma_px is not positive.
   std::vector<Detection> Detect(const cv::Mat1w& frame, const FrameInfo& info);
 
   // The background mesh of the last frame (for tests and diagnostics).
   const BackgroundMesh& background() const { return mesh_; }
+  // The threshold scale per mesh cell of the last frame (>= 1; row-major
+  // like the mesh nodes), for tests and diagnostics.
+  const std::vector<float>& snr_calibration() const { return calibration_; }
   // Number of sources handed to the fit in the last frame.
   int last_source_count() const { return last_source_count_; }
 
@@ -132,21 +162,33 @@ class CentroidDetector {
   void MatchedFilterAndThreshold(const cv::Mat1w& frame, double sigma_px);
   void FindPeaks();
   void CalibrateSnr();
+  void MarkSampleRows(int height);
   bool Measure(const cv::Mat1w& frame, const FrameInfo& info, const Peak& peak,
                Detection* detection);
   double AnnulusLevelAt(double u_px, double v_px) const;  // [DN]
+  static Eigen::Matrix2d ExcessMoments(const PsfWindow& window, double u_px, double v_px,
+                                       double sigma_px, double background_e);  // [px^2]
   double MinNeighbourRatio(double sigma_px);
 
   DetectOptions options_;
   BackgroundMesh mesh_;
   std::vector<float> kernel_;      // 1-D matched filter taps
   cv::Mat1b mask_;                 // threshold mask
-  cv::Mat1f snr_;                  // filtered SNR (model units) of the whole frame
+  // Filtered SNR (model units) of the rows that were kept (calibration
+  // sample rows and rows above the threshold), nullptr for the others.
+  std::vector<float*> snr_rows_;
+  std::vector<float> snr_pool_;
+  std::vector<float> row_max_snr_;
+  std::vector<unsigned char> sample_row_;
+  std::vector<unsigned char> mask_dirty_;  // mask row holds a set pixel
   std::vector<unsigned char> row_hit_;
   std::vector<float> ring_;        // row-filtered rows, (2r+1) x width
-  std::vector<float> column_out_;
+  std::vector<float> column_out_, padded_row_;
   std::vector<float> noise_row_, calibration_row_;
   std::vector<float> calibration_;  // per mesh cell, >= 1
+  std::vector<float> calibration_values_, interior_inflation_;
+  std::vector<const float*> rows_;
+  std::unique_ptr<CurvatureScratch> curvature_;
   std::vector<float> background_row_, inflation_row_, bin_rows_, noise_rows_, bin_scratch_;
   cv::Mat1f bin_means_, annulus_, inflation_;
   cv::Mat1d bin_integral_;

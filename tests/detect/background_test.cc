@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "core/error.h"
 #include "tests/detect/synthetic_frame.h"
@@ -91,6 +93,116 @@ TEST(BackgroundOptions, Validate) {
   o.sample_step_px = 0;
   EXPECT_THROW(o.Validate(), ConfigError);
   EXPECT_THROW(EstimateBackground(cv::Mat1w(), BackgroundOptions{}, nullptr), InputError);
+}
+
+}  // namespace
+}  // namespace irtrack::detect
+
+namespace irtrack::detect {
+namespace {
+
+// Straightforward reference of the mesh statistics (the definition in
+// detect/background.h): per cell, the kappa-sigma clipped mean of all bin
+// means and the clipped standard deviation of the adjacent-pixel
+// differences on every sample_step_px-th row over sqrt(2), in double
+// precision, each started from the median and MAD of the evenly spread
+// 7 x 7 subset `start`, then the 3 x 3 median over the cells.
+void ReferenceClipped(const std::vector<double>& v, std::vector<double> w,
+                      const BackgroundOptions& o, double* mean, double* sigma) {
+  std::nth_element(w.begin(), w.begin() + w.size() / 2, w.end());
+  double centre = w[w.size() / 2];
+  for (double& x : w) x = std::fabs(x - centre);
+  std::nth_element(w.begin(), w.begin() + w.size() / 2, w.end());
+  double scale = std::max(1.482602218505602 * w[w.size() / 2], kQuantizationNoiseDn);
+  const double ratio = TruncatedGaussianStdRatio(o.clip_sigma);
+  for (int pass = 0; pass <= o.clip_iterations; ++pass) {
+    double s1 = 0, s2 = 0, n = 0;
+    for (const double x : v) {
+      if (std::fabs(x - centre) > o.clip_sigma * scale) continue;
+      s1 += x;
+      s2 += x * x;
+      ++n;
+    }
+    const double m = s1 / n;
+    *sigma = std::sqrt(std::max(0.0, s2 / n - m * m) * n / (n - 1)) / ratio;
+    centre = m;
+    scale = std::max(*sigma, kQuantizationNoiseDn);
+  }
+  *mean = centre;
+}
+
+std::vector<float> Median3x3(const std::vector<float>& g, int nx, int ny) {
+  std::vector<float> out(g.size());
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      std::vector<float> w;
+      for (int b = std::max(0, j - 1); b <= std::min(ny - 1, j + 1); ++b)
+        for (int a = std::max(0, i - 1); a <= std::min(nx - 1, i + 1); ++a) w.push_back(g[b * nx + a]);
+      std::nth_element(w.begin(), w.begin() + w.size() / 2, w.end());
+      out[j * nx + i] = w[w.size() / 2];
+    }
+  }
+  return out;
+}
+
+// The optimized mesh (integer 2 x 2 bins, per-cell contiguous buffers,
+// float partial sums) gives the reference statistics: level to 1e-3 of the
+// noise and noise to 1e-4 (float rounding of ~1000-term sums is ~1e-6), on
+// a frame with clutter, a source and hot pixels.
+TEST(EstimateBackground, FastMeshMatchesTheReferenceStatistics) {
+  std::mt19937_64 rng(3);
+  testing::SyntheticFrameSpec spec;
+  spec.width_px = 640;
+  spec.height_px = 480;
+  spec.background_e = 16000.0;
+  spec.clutter_e = 1000.0;
+  spec.clutter_scale_px = 100.0;
+  spec.gain_e_per_dn = 40.0;
+  spec.sources = {{300.2, 200.7, 2e5}};
+  spec.hot_pixels = {{100, 100, 1e4}, {500, 300, 1e4}};
+  const cv::Mat1w frame = testing::RenderSyntheticFrame(spec, rng);
+  const BackgroundOptions o;
+  BackgroundMesh mesh;
+  EstimateBackground(frame, o, &mesh);
+  const int nx = mesh.cells_x(), ny = mesh.cells_y();
+  std::vector<float> level(nx * ny), noise(nx * ny);
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      const int x0 = mesh.edge_x_px()[i], x1 = mesh.edge_x_px()[i + 1];
+      const int y0 = mesh.edge_y_px()[j], y1 = mesh.edge_y_px()[j + 1];
+      std::vector<double> bins, diffs, bin_start, diff_start;
+      auto bin_at = [&](int bx, int by) {
+        const int x = 2 * bx, y = 2 * by;
+        return 0.25 * (double(frame(y, x)) + frame(y, x + 1) + frame(y + 1, x) + frame(y + 1, x + 1));
+      };
+      const int bx0 = x0 / 2, bx1 = x1 / 2, by0 = y0 / 2, by1 = y1 / 2;
+      for (int by = by0; by < by1; ++by)
+        for (int bx = bx0; bx < bx1; ++bx) bins.push_back(bin_at(bx, by));
+      const int rows = (y1 - y0) / o.sample_step_px;
+      for (int a = 0; a < 7; ++a) {
+        for (int b = 0; b < 7; ++b) {
+          bin_start.push_back(bin_at(bx0 + (2 * b + 1) * (bx1 - bx0) / 14,
+                                     by0 + (2 * a + 1) * (by1 - by0) / 14));
+          const int y = y0 + std::min(rows - 1, (2 * a + 1) * rows / 14) * o.sample_step_px;
+          const int x = x0 + (2 * b + 1) * (x1 - x0 - 1) / 14;
+          diff_start.push_back(double(frame(y, x + 1)) - frame(y, x));
+        }
+      }
+      for (int y = y0 + o.sample_step_px / 2; y < y1; y += o.sample_step_px)
+        for (int x = x0; x + 1 < x1; ++x) diffs.push_back(double(frame(y, x + 1)) - frame(y, x));
+      double m, s, dm, ds;
+      ReferenceClipped(bins, bin_start, o, &m, &s);
+      ReferenceClipped(diffs, diff_start, o, &dm, &ds);
+      level[j * nx + i] = static_cast<float>(m);
+      noise[j * nx + i] = static_cast<float>(ds / std::sqrt(2.0));
+    }
+  }
+  level = Median3x3(level, nx, ny);
+  noise = Median3x3(noise, nx, ny);
+  for (int k = 0; k < nx * ny; ++k) {
+    EXPECT_NEAR(mesh.level_dn()[k], level[k], 1e-3 * noise[k]) << "cell " << k;
+    EXPECT_NEAR(mesh.noise_dn()[k] / noise[k], 1.0, 1e-4) << "cell " << k;
+  }
 }
 
 }  // namespace

@@ -340,3 +340,99 @@ TEST(CentroidDetector, RejectsBadFrameInfo) {
 
 }  // namespace
 }  // namespace irtrack::detect
+
+namespace irtrack::detect {
+namespace {
+
+// Issue 4 (false alarms on the reference scenario): a dead pixel reads the
+// bias alone; in the ring of the local background it lowered the background
+// of ~100 pixels around it by ~1 sigma and made a ring of false detections.
+// With the bins clipped to their 3 x 3 median it makes none, and a source
+// next to one is still found where it is.
+TEST(CentroidDetector, Issue4DeadPixelsMakeNoFalseAlarms) {
+  std::mt19937_64 rng(41);
+  SyntheticFrameSpec spec;
+  spec.width_px = 256;
+  spec.height_px = 256;
+  spec.background_e = 20000.0;
+  spec.sources = {{128.3, 120.6, FluxForSnr(spec, 20.0)}};
+  int false_alarms = 0, found = 0;
+  for (int f = 0; f < 4; ++f) {
+    cv::Mat1w frame = RenderSyntheticFrame(spec, rng);
+    for (const auto& [x, y] : {std::pair{40, 40}, {200, 60}, {60, 190}, {190, 200}, {134, 126}}) {
+      frame(y, x) = static_cast<std::uint16_t>(spec.bias_dn);  // dead
+    }
+    const auto dets = DetectCentroids(frame, InfoFor(spec), {});
+    const Detection* d = Nearest(dets, {128.3, 120.6}, 1.0);
+    found += d != nullptr;
+    false_alarms += static_cast<int>(dets.size()) - (d != nullptr);
+  }
+  EXPECT_EQ(found, 4);
+  EXPECT_EQ(false_alarms, 0);
+}
+
+// Issue 4: clutter on the scale of the local-background ring (peaks and
+// ridges ~4x the pixel noise every ~50 px) leaves a positive residual at
+// its maxima that the curvature correction removes. 6 frames of 512 x 384
+// (1.2 million pixels): at the goal of 1e-6 per pixel ~1 false alarm is
+// expected, 4 fails; without the correction this clutter gives 3 (the
+// renderer's sharper Catmull-Rom clutter gave 3e-6 per pixel, see the note
+// of issue 4).
+TEST(CentroidDetector, Issue4ClutterPeaksMakeFewFalseAlarms) {
+  std::mt19937_64 rng(43);
+  SyntheticFrameSpec spec;
+  spec.width_px = 512;
+  spec.height_px = 384;
+  spec.psf_sigma_px = 0.7;
+  spec.background_e = 16000.0;
+  spec.clutter_e = 1000.0;
+  spec.clutter_scale_px = 50.0;
+  spec.gain_e_per_dn = 40.0;
+  DetectOptions without;
+  without.curvature_box_bins = 0;
+  int with_correction = 0, without_correction = 0;
+  for (int f = 0; f < 6; ++f) {
+    const cv::Mat1w frame = RenderSyntheticFrame(spec, rng);
+    with_correction += static_cast<int>(DetectCentroids(frame, InfoFor(spec), {}).size());
+    without_correction += static_cast<int>(DetectCentroids(frame, InfoFor(spec), without).size());
+  }
+  std::printf("clutter false alarms in 6 frames: %d with the curvature correction, %d without\n",
+              with_correction, without_correction);
+  EXPECT_LE(with_correction, 4);
+}
+
+// Issue 4: a body with a fading plume trailing it (the ~4 s after burn-out)
+// is compact enough for a PSF fit, but the fit's position is pulled towards
+// the plume by far more than its noise-only covariance says. The detection
+// is flagged (shape mismatch or extended) and its covariance covers the
+// offset from the body.
+TEST(CentroidDetector, Issue4PlumeDecayIsFlaggedWithAnHonestCovariance) {
+  std::mt19937_64 rng(47);
+  SyntheticFrameSpec spec;
+  spec.psf_sigma_px = 0.7;
+  const Eigen::Vector2d body(30.4, 31.7);
+  const double body_flux = FluxForSnr(spec, 60.0);
+  for (const double plume_fraction : {0.3, 0.6}) {
+    spec.sources = {{body.x(), body.y(), body_flux}};
+    // An exponential tail of 2 px e-folding along (-0.8, 0.6) [px].
+    double tail = 0.0;
+    for (int k = 1; k <= 8; ++k) tail += std::exp(-0.5 * k);
+    for (int k = 1; k <= 8; ++k) {
+      spec.sources.push_back({body.x() - 0.8 * 0.5 * k, body.y() + 0.6 * 0.5 * k,
+                              plume_fraction * body_flux * std::exp(-0.5 * k) / tail});
+    }
+    const auto dets = DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {});
+    const Detection* d = Nearest(dets, body, 3.0);
+    ASSERT_NE(d, nullptr) << plume_fraction;
+    EXPECT_TRUE(d->flags & (kFlagShapeMismatch | kFlagExtended)) << plume_fraction;
+    const Eigen::Vector2d e = d->pixel - body;
+    const double nees = e.dot(d->pixel_covariance.inverse() * e);
+    std::printf("plume %.1f of the body: offset %.3f px, flags %u, nees %.2f\n", plume_fraction,
+                e.norm(), d->flags, nees);
+    EXPECT_LT(nees, 9.0) << "offset " << e.transpose() << " px, sigma "
+                         << d->pixel_covariance.diagonal().cwiseSqrt().transpose();
+  }
+}
+
+}  // namespace
+}  // namespace irtrack::detect
