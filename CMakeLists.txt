@@ -41,6 +41,7 @@ foreach(module render detect estimate)
   endif()
 endforeach()
 add_subdirectory(apps)
+add_subdirectory(report)  # irtrack report: reads what apps/ writes
 
 if(IRTRACK_BUILD_TESTS)
   enable_testing()

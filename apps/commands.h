@@ -14,5 +14,9 @@ void AddRenderCommand(CLI::App& app);
 void AddEstimateCommands(CLI::App& app);
 // The whole pipeline in one process.
 void AddRunCommand(CLI::App& app);
+// Monte Carlo campaigns: campaign and campaign-merge.
+void AddCampaignCommands(CLI::App& app);
+// The HTML report of a run or a campaign (defined in report/report_command.cc).
+void AddReportCommand(CLI::App& app);
 
 }  // namespace irtrack::apps

@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   irtrack::apps::AddDetectCommands(app);
   irtrack::apps::AddEstimateCommands(app);
   irtrack::apps::AddRunCommand(app);
+  irtrack::apps::AddCampaignCommands(app);
+  irtrack::apps::AddReportCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -10,6 +10,8 @@ packages=(
   libeigen3-dev libceres-dev libyaml-cpp-dev libgeographiclib-dev
   libcfitsio-dev libopencv-dev libcli11-dev libboost-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  openmpi-bin libopenmpi-dev
+  libplplot-dev plplot-driver-cairo chromium
 )
 
 missing=()

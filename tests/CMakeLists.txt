@@ -20,6 +20,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/estimate/CMakeLists.txt)
   add_subdirectory(estimate)
 endif()
 add_subdirectory(cli)
+# apps/: irtrack campaign (unit and e2e).
+add_subdirectory(apps)
+# report/: irtrack report (unit, cli, and e2e in headless Chromium).
+add_subdirectory(report)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/CMakeLists.txt)
   add_subdirectory(e2e)
 endif()
