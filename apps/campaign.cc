@@ -11,6 +11,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
+#include <limits>
 #include <iostream>
 #include <mutex>
 #include <set>
@@ -60,6 +61,7 @@ std::vector<std::string> Split(const std::string& s, char separator) {
 // A number as runs.csv writes it: 10 significant digits (round trips the
 // figures to far below their meaning), empty when not finite.
 std::string Num(double x, int digits = 10) {
+  if (std::isinf(x) && x > 0.0) return "inf";  // a quantile that failed runs reach
   if (!std::isfinite(x)) return "";
   char buffer[64];
   std::snprintf(buffer, sizeof(buffer), "%.*g", digits, x);
@@ -132,7 +134,7 @@ int FieldIndex(const std::vector<std::string>& columns, const std::string& name)
 VaryKey ParseVaryArgument(const std::string& argument) {
   const size_t eq = argument.find('=');
   if (eq == std::string::npos) {
-    throw ConfigError("--vary '" + argument + "': expected KEY=V1,V2,... (e.g. render.psf_sigma_px=0.5,1.0)");
+    throw ConfigError("--vary '" + argument + "': expected KEY=V1,V2,... (e.g. render.optics.psf_sigma_px=0.5,1.0)");
   }
   VaryKey vary{YamlPath::Parse(Trim(argument.substr(0, eq))), {}};
   for (const std::string& v : Split(argument.substr(eq + 1), ',')) {
@@ -288,7 +290,7 @@ std::vector<std::string> RunsColumns(const CampaignDefinition& definition) {
        {"converged", "failure", "impact_error_km", "cep50_km", "cep90_km", "crlb_cep50_km", "inside_90", "nees",
         "position_error_m", "velocity_error_mps", "pos_err_x_m", "pos_err_y_m", "pos_err_z_m", "vel_err_x_mps",
         "vel_err_y_mps", "vel_err_z_mps", "rms_residual_px", "centroid_rms_px", "burnout_error_s",
-        "num_observations"}) {
+        "num_observations", "crlb_correlated_cep50_km"}) {
     c.push_back(name);
   }
   return c;
@@ -347,7 +349,7 @@ std::string RunCampaignJob(const CampaignDefinition& definition, long long job) 
     if (!row_failure.empty()) {
       f.push_back("0");
       f.push_back(CsvSafe(row_failure));
-      for (int i = 0; i < 18; ++i) f.push_back("");
+      for (int i = 0; i < 19; ++i) f.push_back("");
     } else {
       const estimate::Report& r = *report;
       estimate_time_s = result->run_time_s;
@@ -367,6 +369,7 @@ std::string RunCampaignJob(const CampaignDefinition& definition, long long job) 
       f.push_back(Num(CentroidRms(*scenario, run, *result)));
       f.push_back(Num(r.burnout_error_s));
       f.push_back(std::to_string(r.num_observations));
+      f.push_back(r.crlb_correlated_cep50_km > 0.0 ? Num(r.crlb_correlated_cep50_km) : std::string());
     }
     f.push_back(Num(run_time_s, 6));
     f.push_back(Num(estimate_time_s, 6));
@@ -470,7 +473,10 @@ double Quantile(std::vector<double> values, double probability) {
   const double h = probability * static_cast<double>(values.size() - 1);
   const size_t lo = static_cast<size_t>(std::floor(h));
   const size_t hi = std::min(values.size() - 1, lo + 1);
-  return values[lo] + (h - static_cast<double>(lo)) * (values[hi] - values[lo]);
+  const double fraction = h - static_cast<double>(lo);
+  // Failed runs enter as +inf: a quantile they reach is +inf.
+  if (std::isinf(values[hi])) return fraction > 0.0 ? values[hi] : values[lo];
+  return values[lo] + fraction * (values[hi] - values[lo]);
 }
 
 NeesInterval MeanNeesInterval(long long n, int dof) {
@@ -494,7 +500,12 @@ std::vector<SummaryRow> Summarize(const CampaignDefinition& definition, const st
     Sample& s = samples[{t.Integer(r, c_comb), t.Text(r, c_method)}];
     ++s.runs;
     if (t.Text(r, c_conv) != "1") {
+      // A failure is worse than any error: it counts as +inf in the error
+      // quantiles, so a method that fails often cannot look good on its
+      // survivors.
       ++s.failures;
+      s.err.push_back(std::numeric_limits<double>::infinity());
+      s.ratio.push_back(std::numeric_limits<double>::infinity());
       continue;
     }
     const double err = t.Number(r, c_err, true), nees = t.Number(r, c_nees, true),
@@ -675,7 +686,7 @@ class CampaignDir {
       if (n < 0) throw InputError((dir_ / "runs.partial.csv").string() + ": write failed");
       done += static_cast<size_t>(n);
     }
-    ::fsync(fd_);
+    if (::fsync(fd_) != 0) throw InputError((dir_ / "runs.partial.csv").string() + ": fsync failed");
     std::vector<std::string> rows;
     for (const std::string& l : Split(lines, '\n')) {
       if (!l.empty()) rows.push_back(l + "\n");

@@ -102,7 +102,7 @@ CameraErrorModel FitCamera(const std::vector<Observation>& observations,
       const double n = static_cast<double>(b.count);
       const double d = b.sum_product / n - rho2 * std::exp(-(b.sum_lag / n) / tau);
       sse += n * d * d;
-      pairs += b.count;
+      pairs += b.count / 2;  // two products (axes) per pair
     }
     if (sse < best_sse) {
       best_sse = sse;

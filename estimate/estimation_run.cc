@@ -79,8 +79,15 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
       end = burnout.t_s + config.window.end_after_burnout_s;
       break;
     case WindowOptions::Kind::kBallistic: {
-      const TrajectoryEstimate pilot =
-          fit(SelectObservations(tracks, cameras, epoch, epoch + kPilotSpanS), nullptr, true);
+      // Every 4th observation: the pilot predicts when the terminal phase
+      // starts (to a fraction of a second), which a quarter of them does as well.
+      const std::vector<Observation> all = SelectObservations(tracks, cameras, epoch, epoch + kPilotSpanS);
+      std::vector<Observation> sparse;
+      std::vector<int> seen(cameras.size(), 0);
+      for (const Observation& o : all) {
+        if (seen[static_cast<size_t>(o.camera_index)]++ % 4 == 0) sparse.push_back(o);
+      }
+      const TrajectoryEstimate pilot = fit(sparse, nullptr, true);
       if (!pilot.summary.IsUsable()) {
         result.estimate = pilot;
         result.estimate.summary.failure = "pilot fit for the ballistic window: " + pilot.summary.failure;

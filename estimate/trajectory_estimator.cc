@@ -2,6 +2,7 @@
 #include "estimate/trajectory_estimator.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <chrono>
 #include <optional>
 #include <cmath>
@@ -277,11 +278,19 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
     }
     out.error_model = RefineErrorModelReml(observations, j_white.leftCols(n_cols), r_white, prior_rows, moments,
                                            options.error_model_options);
+    double white_p[6];
+    std::copy(p, p + 6, white_p);
+    const double white_q = q;
     const std::optional<Matrix7d> gls =
         RefineCorrelated(observations, model, options, out.error_model, row_weights, j_white.leftCols(n_cols),
                          fit_drag, cache, p, &q, &s.gls_iterations);
     if (!gls) {
-      s.failure = "degenerate geometry: singular normal matrix with the correlated error model";
+      // The white fit stands: restore it and say the model was not used.
+      for (int i = 0; i < 6; ++i) p[i] = white_p[i];
+      q = white_q;
+      out.error_model = ErrorModel{};
+      s.message += "; correlated error model not applied (singular normal matrix or target behind a camera)";
+      s.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       return out;
     }
     out.covariance = scale.asDiagonal() * *gls * scale.asDiagonal();

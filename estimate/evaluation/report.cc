@@ -18,7 +18,16 @@ Report MakeReport(const sim::TruthTrajectory& truth, const EstimationResult& res
   r.usable = result.IsUsable();
   r.failure = result.Failure();
   r.epoch_s = result.model.epoch_s;
-  r.burnout_error_s = result.burnout.t_s - truth.BurnoutTime();
+  // The detected burn-out is when the cameras saw the flux drop: the light
+  // left the target one light time (~0.125 s from GEO) earlier.
+  double light_time_s = 0.0;
+  if (!result.model.cameras.empty()) {
+    const Eigen::Vector3d at_burnout = truth.StateAt(truth.BurnoutTime()).position_ecef;
+    for (const sim::SatelliteCamera& c : result.model.cameras) {
+      light_time_s += (c.position_ecef - at_burnout).norm() / kSpeedOfLight / result.model.cameras.size();
+    }
+  }
+  r.burnout_error_s = result.burnout.t_s - light_time_s - truth.BurnoutTime();
   r.num_observations = result.estimate.summary.num_observations;
   r.rms_residual_px = result.estimate.summary.rms_residual_px;
   r.rms_normalized = result.estimate.summary.rms_normalized;

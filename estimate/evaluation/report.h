@@ -22,7 +22,7 @@ struct Report {
   std::string failure;
   std::string window;
   double epoch_s = 0.0;
-  double burnout_error_s = 0.0;          // detected - true burn-out
+  double burnout_error_s = 0.0;          // detected - light time - true burn-out (emission times)
   int num_observations = 0;
   double rms_residual_px = 0.0;
   double rms_normalized = 0.0;

@@ -237,19 +237,21 @@ TEST(Summarize, StatisticsPerCombinationAndMethod) {
   const SummaryRow& p = rows[1];
   EXPECT_EQ(p.method, "paper");
   EXPECT_EQ(p.failures, 1);
-  EXPECT_DOUBLE_EQ(p.median_impact_error_km, 4.0);
+  // The failed run counts as +inf: the median of {3, 5, inf}, not of {3, 5}.
+  EXPECT_DOUBLE_EQ(p.median_impact_error_km, 5.0);
+  EXPECT_TRUE(std::isinf(p.p90_impact_error_km));
   EXPECT_DOUBLE_EQ(p.mean_nees, 60.0);
   EXPECT_FALSE(p.nees_consistent);
   EXPECT_DOUBLE_EQ(p.coverage_90, 0.0);
   EXPECT_EQ(rows[2].failures, 3);
-  EXPECT_TRUE(std::isnan(rows[2].median_impact_error_km));
-  // The CSV: NaN as an empty field.
+  EXPECT_TRUE(std::isinf(rows[2].median_impact_error_km));
+  // The CSV: NaN as an empty field, a quantile the failures reach as inf.
   const std::string csv = SummaryCsv(d, rows);
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "combination,method,render.optics.psf_sigma_px,runs,failures,median_impact_error_km,"
             "p90_impact_error_km,mean_nees,nees_lo95,nees_hi95,nees_consistent,coverage_90,median_cep50_km,"
             "median_crlb_cep50_km,median_ratio_to_crlb");
-  EXPECT_NE(csv.find("\n1,subpixel,1.0,3,3,,,,,,,,,,\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("\n1,subpixel,1.0,3,3,inf,inf,,,,,,,,inf\n"), std::string::npos) << csv;
   EXPECT_NE(SummaryTable(d, rows).find("render.optics.psf_sigma_px"), std::string::npos);
 }
 
