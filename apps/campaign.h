@@ -76,7 +76,7 @@ struct CampaignDefinition {
   std::string ScenarioHash() const;  // FNV-1a 64 of scenario_text, hex
   // The scenario of one job: the file with the combination's values and the
   // run's seed, parsed by ParseScenarioFile under a file name that says
-  // what was varied ("smoke.yaml (vary render.psf_sigma_px=1.0)").
+  // what was varied ("smoke.yaml (vary render.optics.psf_sigma_px=1.0)").
   ScenarioFile JobScenario(long long combination, long long run) const;
   // campaign.yaml text and back.
   std::string Yaml() const;

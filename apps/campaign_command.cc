@@ -57,7 +57,7 @@ void AddCampaignCommands(CLI::App& app) {
   cmd->add_option("--runs", args->runs, "seeded runs per combination")->required()->check(CLI::PositiveNumber);
   cmd->add_option("--vary", args->vary,
                   "KEY=V1,V2,...: a scenario key by its path (satellites[0].longitude_deg, "
-                  "satellites[*].camera.frame_rate_hz, render.psf_sigma_px, estimate.window) and its values; "
+                  "satellites[*].camera.frame_rate_hz, render.optics.psf_sigma_px, estimate.window) and its values; "
                   "repeat for a cartesian product")
       ->take_all();
   cmd->add_option("--out", args->out,

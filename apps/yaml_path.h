@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Key paths into a YAML document, as `irtrack campaign --vary` names them:
 //
-//   render.psf_sigma_px                  map keys separated by '.'
+//   render.optics.psf_sigma_px                  map keys separated by '.'
 //   satellites[0].longitude_deg          [N]: the N-th element (0-based) of a list
 //   satellites[*].camera.frame_rate_hz   [*]: every element of a list
 //
