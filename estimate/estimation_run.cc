@@ -79,13 +79,20 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
       end = burnout.t_s + config.window.end_after_burnout_s;
       break;
     case WindowOptions::Kind::kBallistic: {
-      // Every 4th observation: the pilot predicts when the terminal phase
-      // starts (to a fraction of a second), which a quarter of them does as well.
+      // Observations at least kPilotStepS apart per camera (every 4th at
+      // 10 Hz, all at 2.5 Hz and below): the pilot predicts when the
+      // terminal phase starts, which they do as well as all of them, and the
+      // triangulation still finds instants both cameras see.
+      constexpr double kPilotStepS = 0.35;
       const std::vector<Observation> all = SelectObservations(tracks, cameras, epoch, epoch + kPilotSpanS);
       std::vector<Observation> sparse;
-      std::vector<int> seen(cameras.size(), 0);
+      std::vector<double> last(cameras.size(), -std::numeric_limits<double>::infinity());
       for (const Observation& o : all) {
-        if (seen[static_cast<size_t>(o.camera_index)]++ % 4 == 0) sparse.push_back(o);
+        double& t_last = last[static_cast<size_t>(o.camera_index)];
+        if (o.t_s - t_last >= kPilotStepS) {
+          sparse.push_back(o);
+          t_last = o.t_s;
+        }
       }
       const TrajectoryEstimate pilot = fit(sparse, nullptr, true);
       if (!pilot.summary.IsUsable()) {
