@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <map>
 
+#include "apps/campaign.h"
 #include "core/error.h"
 #include "report/html.h"
 
@@ -59,12 +60,10 @@ void RequireColumns(const CsvTable& t, const std::vector<std::string>& columns, 
   }
 }
 
+// The median of the finite values, by the same quantile summary.csv uses.
 double Median(std::vector<double> v) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  return apps::Quantile(std::move(v), 0.5);
 }
 
 Color MethodColor(const std::string& method, size_t index) {
@@ -418,14 +417,7 @@ std::string CampaignReportHtml(const CampaignData& c, const ReportOptions& o) {
                  " rows in runs.csv (one per run and method), " + std::to_string(failed) + " not converged, " +
                  std::to_string(c.summary.rows()) + " rows in summary.csv. Varied keys: " +
                  (keys.empty() ? "none" : keys) + ". Every figure and number below is read from these files.");
-  std::string section;
-  for (const ReportFigure& f : CampaignFigures(c, o)) {
-    if (f.section != section) {
-      page.Heading(2, f.section);
-      section = f.section;
-    }
-    page.Figure(RenderPng(f.plot), f.alt, f.caption);
-  }
+  AppendFigures(CampaignFigures(c, o), &page);
   page.Heading(2, "Summary (summary.csv)");
   Table summary;
   summary.header = c.summary.header();

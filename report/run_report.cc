@@ -432,6 +432,17 @@ Table EstimateTable(const RunData& run) {
 
 }  // namespace
 
+void AppendFigures(const std::vector<ReportFigure>& figures, HtmlPage* page) {
+  std::string section;
+  for (const ReportFigure& f : figures) {
+    if (f.section != section) {
+      page->Heading(2, f.section);
+      section = f.section;
+    }
+    page->Figure(RenderPng(f.plot), f.alt, f.caption);
+  }
+}
+
 std::vector<ReportFigure> RunFigures(const RunData& run, const ReportOptions& options) {
   const std::vector<MethodTrack> tracks = MethodTracks(run);
   std::vector<ReportFigure> figures;
@@ -452,14 +463,7 @@ std::string RunReportHtml(const RunData& run, const ReportOptions& options) {
                      ") is not usable: " + m.estimate.failure + ". Its plots are left out.");
     }
   }
-  std::string section;
-  for (const ReportFigure& f : RunFigures(run, options)) {
-    if (f.section != section) {
-      page.Heading(2, f.section);
-      section = f.section;
-    }
-    page.Figure(RenderPng(f.plot), f.alt, f.caption);
-  }
+  AppendFigures(RunFigures(run, options), &page);
   page.Heading(2, "Figures (the paper's Table III)");
   if (!run.summary_text.empty()) {
     const TextTable summary = ParseSummaryTable(run.summary_text, (run.dir / "run_summary.txt").string());

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "report/html.h"
 #include "report/plot.h"
 #include "report/run_data.h"
 
@@ -33,6 +34,10 @@ struct ReportFigure {
   std::string caption;
   Plot plot;
 };
+
+// Draws the figures into the page, a heading wherever the section changes
+// (the run and the campaign pages both lay their figures out this way).
+void AppendFigures(const std::vector<ReportFigure>& figures, HtmlPage* page);
 
 // Every figure of a run's report, as plot data (no drawing).
 std::vector<ReportFigure> RunFigures(const RunData& run, const ReportOptions& options);
