@@ -3,6 +3,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
@@ -735,6 +736,8 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   const double norm = std::sqrt(sum2 * sum2 + kernel_sum * kernel_sum / annulus_px);
   annulus_px_ = annulus_px;
   bin_px_ = bin;
+  annulus_inner_bins_ = inner;
+  annulus_outer_bins_ = outer;
 
   ring_.resize(static_cast<size_t>(taps) * width);
   column_out_.resize(width);
@@ -1048,6 +1051,38 @@ double CentroidDetector::AnnulusLevelAt(double u_px, double v_px) const {
   return (1 - ay) * top + ay * bottom;
 }
 
+Eigen::Vector2d CentroidDetector::AnnulusGradientAt(int x, int y) const {
+  // Plane a + g . (p - centre) fitted to the ring of bins with Chebyshev
+  // distance (inner, outer] from the centre bin, centre in bin units: the
+  // intercept is free, so a ring cut by the frame edge still gives the slope.
+  const cv::Mat1f& bins = curvature_->clipped;
+  const int cx = std::min(x / bin_px_, bins.cols - 1);
+  const int cy = std::min(y / bin_px_, bins.rows - 1);
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  const int outer = annulus_outer_bins_, inner = annulus_inner_bins_;
+  for (int dy = -outer; dy <= outer; ++dy) {
+    const int by = cy + dy;
+    if (by < 0 || by >= bins.rows) continue;
+    const float* row = bins[by];
+    for (int dx = -outer; dx <= outer; ++dx) {
+      if (std::max(std::abs(dx), std::abs(dy)) <= inner) continue;
+      const int bx = cx + dx;
+      if (bx < 0 || bx >= bins.cols) continue;
+      const Eigen::Vector3d a(1.0, dx, dy);
+      normal += a * a.transpose();
+      rhs += a * row[bx];
+    }
+  }
+  // Both slopes need a spread of bins on both axes (a ring cut to a strip
+  // at a frame corner does not give them).
+  if (normal(1, 1) < 4.0 || normal(2, 2) < 4.0) return Eigen::Vector2d::Zero();
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(normal);
+  if (ldlt.info() != Eigen::Success) return Eigen::Vector2d::Zero();
+  const Eigen::Vector3d plane = ldlt.solve(rhs);
+  return plane.tail<2>() / double(bin_px_);
+}
+
 bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, const Peak& peak,
                                Detection* detection) {
   const double sigma = info.psf_sigma_px;
@@ -1075,6 +1110,8 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
   // Local background: the annulus mean the matched filter used (bilinear
   // between bin centres), known to noise / sqrt(annulus pixels).
   const double level_dn = AnnulusLevelAt(peak.x, peak.y);
+  const Eigen::Vector2d gradient_dn =
+      options_.local_gradient ? AnnulusGradientAt(peak.x, peak.y) : Eigen::Vector2d::Zero();
   const double noise_e = mesh_.NoiseAt(peak.x, peak.y) * gain;
   PsfWindow& w = window_;
   w.x0_px = x0;
@@ -1089,10 +1126,12 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
       options_.background_prior ? noise_e / std::sqrt(annulus_px_) : 0.0;
   for (int r = 0; r < w.height_px; ++r) {
     const std::uint16_t* row = frame[y0 + r];
+    const double row_level_dn = level_dn + gradient_dn.y() * (y0 + r - peak.y);
     for (int c = 0; c < w.width_px; ++c) {
       const std::uint16_t dn = row[x0 + c];
       const size_t k = static_cast<size_t>(r) * w.width_px + c;
-      w.value_e[k] = static_cast<float>((dn - level_dn) * gain);
+      const double background_dn = row_level_dn + gradient_dn.x() * (x0 + c - peak.x);
+      w.value_e[k] = static_cast<float>((dn - background_dn) * gain);
       w.valid[k] = dn < info.saturation_dn ? 1 : 0;
       if (!w.valid[k]) flags |= kFlagSaturated;
       // Deblending: a pixel nearer to a neighbouring source is its, not ours.

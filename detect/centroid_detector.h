@@ -104,6 +104,13 @@ struct DetectOptions {
   // Tie the fit's residual background to the annulus mean with its own
   // uncertainty (noise / sqrt(annulus pixels)); false leaves it free.
   bool background_prior = true;
+  // Subtract the local background's gradient across the fit window: a
+  // plane fitted to the clipped bins of the annulus around the peak (the
+  // source's light stays inside the annulus). A gradient left in the window
+  // moves a PSF fit by ~8 pi sigma^4 g / flux [px] (g in e-/px per px): for
+  // clutter this is 0.01 px, slowly varying, and does not average down
+  // over frames. The plane's own noise adds < 1 % to the centroid variance.
+  bool local_gradient = true;
   // A source is extended when the fit's chi2 per degree of freedom exceeds
   // this and its footprint's rms width exceeds extended_width_ratio * sigma.
   double extended_chi2_per_dof = 4.0;
@@ -166,6 +173,9 @@ class CentroidDetector {
   bool Measure(const cv::Mat1w& frame, const FrameInfo& info, const Peak& peak,
                Detection* detection);
   double AnnulusLevelAt(double u_px, double v_px) const;  // [DN]
+  // Least-squares gradient [DN/px] of the clipped bins of the annulus
+  // around the bin holding pixel (x, y); zero when too few bins remain.
+  Eigen::Vector2d AnnulusGradientAt(int x, int y) const;
   static Eigen::Matrix2d ExcessMoments(const PsfWindow& window, double u_px, double v_px,
                                        double sigma_px, double background_e);  // [px^2]
   double MinNeighbourRatio(double sigma_px);
@@ -191,6 +201,7 @@ class CentroidDetector {
   std::unique_ptr<CurvatureScratch> curvature_;
   std::vector<float> background_row_, inflation_row_, bin_rows_, noise_rows_, bin_scratch_;
   cv::Mat1f bin_means_, annulus_, inflation_;
+  int annulus_inner_bins_ = 0, annulus_outer_bins_ = 0;
   cv::Mat1d bin_integral_;
   std::vector<int> bin_index_;
   std::vector<float> bin_weight_;

@@ -406,6 +406,54 @@ TEST(CentroidDetector, Issue4ClutterPeaksMakeFewFalseAlarms) {
 // the plume by far more than its noise-only covariance says. The detection
 // is flagged (shape mismatch or extended) and its covariance covers the
 // offset from the body.
+// A background gradient under the PSF moves a fit with a constant
+// background by ~8 pi sigma^4 g / flux. The clutter of the reference
+// scenario (scale 48 px, 3 %) gives ~0.01 px that lasts as long as the
+// target takes to cross a clutter cell, and it does not average over frames
+// (it was the main mismatch of the estimator's error model). Here the
+// gradient is set for a 0.03 px shift; the annulus plane must remove it.
+TEST(CentroidDetector, LocalGradientDoesNotBiasTheCentroid) {
+  SyntheticFrameSpec spec;
+  spec.psf_sigma_px = 0.7;
+  const double flux = FluxForSnr(spec, 30.0);
+  const double s4 = std::pow(spec.psf_sigma_px, 4);
+  const double g = 0.03 * flux / (8.0 * M_PI * s4);
+  spec.gradient_u_e_per_px = g * 0.8;
+  spec.gradient_v_e_per_px = -g * 0.6;
+  const Eigen::Vector2d predicted(0.03 * 0.8, -0.03 * 0.6);
+  for (const bool local_gradient : {false, true}) {
+    std::mt19937_64 rng(71);
+    std::uniform_real_distribution<double> phase(-0.5, 0.5);
+    DetectOptions options;
+    options.local_gradient = local_gradient;
+    CentroidDetector detector(options);
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    double sum2 = 0.0;
+    int n = 0;
+    for (int t = 0; t < 200; ++t) {
+      const Eigen::Vector2d truth(31.0 + phase(rng), 32.0 + phase(rng));
+      spec.sources = {{truth.x(), truth.y(), flux}};
+      const auto dets = detector.Detect(RenderSyntheticFrame(spec, rng), InfoFor(spec));
+      const Detection* d = Nearest(dets, truth, 3.0);
+      ASSERT_NE(d, nullptr);
+      sum += d->pixel - truth;
+      sum2 += 0.5 * (d->pixel - truth).squaredNorm();
+      ++n;
+    }
+    const Eigen::Vector2d bias = sum / n;
+    const double se = std::sqrt((sum2 / n - 0.5 * bias.squaredNorm()) / n);  // per axis
+    std::printf("local_gradient %d: bias (%+.4f, %+.4f) px, se %.4f px, predicted without (%+.4f, %+.4f)\n",
+                local_gradient, bias.x(), bias.y(), se, predicted.x(), predicted.y());
+    if (local_gradient) {
+      EXPECT_LT(bias.cwiseAbs().maxCoeff(), 3.5 * se) << bias.transpose();
+    } else {
+      // The shift comes out above this estimate (the fitted background is
+      // tied to the annulus level by its prior): at least 0.6 of it.
+      EXPECT_GT(bias.dot(predicted) / predicted.squaredNorm(), 0.6) << bias.transpose();
+    }
+  }
+}
+
 TEST(CentroidDetector, Issue4PlumeDecayIsFlaggedWithAnHonestCovariance) {
   std::mt19937_64 rng(47);
   SyntheticFrameSpec spec;

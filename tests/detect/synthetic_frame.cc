@@ -19,6 +19,14 @@ constexpr int kClutterModes = 6;
 
 cv::Mat1w RenderSyntheticFrame(const SyntheticFrameSpec& spec, std::mt19937_64& rng) {
   cv::Mat1d mean_e(spec.height_px, spec.width_px, spec.background_e);
+  if (spec.gradient_u_e_per_px != 0.0 || spec.gradient_v_e_per_px != 0.0) {
+    const double cx = 0.5 * (spec.width_px - 1), cy = 0.5 * (spec.height_px - 1);
+    for (int y = 0; y < spec.height_px; ++y) {
+      for (int x = 0; x < spec.width_px; ++x) {
+        mean_e(y, x) += spec.gradient_u_e_per_px * (x - cx) + spec.gradient_v_e_per_px * (y - cy);
+      }
+    }
+  }
   if (spec.clutter_e > 0.0) {
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     for (int m = 0; m < kClutterModes; ++m) {

@@ -34,6 +34,9 @@ struct SyntheticFrameSpec {
   double background_e = 1000.0;    // [e-] mean per pixel
   double clutter_e = 0.0;          // [e-] amplitude of the smooth clutter
   double clutter_scale_px = 200.0; // [px] shortest clutter wavelength
+  // A linear background gradient [e- per px], zero at the frame's centre.
+  double gradient_u_e_per_px = 0.0;
+  double gradient_v_e_per_px = 0.0;
   double read_noise_e = 30.0;      // [e-]
   double gain_e_per_dn = 4.0;      // [e-/DN]
   double bias_dn = 200.0;          // [DN]
