@@ -102,27 +102,18 @@ BurnoutEstimate EstimateBurnoutFromSeries(const std::vector<Detection>& series,
   return best;
 }
 
-BurnoutEstimate EstimateBurnout(const std::vector<Track>& tracks, const BurnoutOptions& options) {
-  options.Validate();
-  BurnoutEstimate none;
-  if (tracks.empty()) return none;
-  // The brightest track.
-  size_t bright = 0;
-  double peak = -1.0;
-  for (size_t i = 0; i < tracks.size(); ++i) {
-    for (const Detection& d : tracks[i].detections) {
-      if (d.flux_e > peak) {
-        peak = d.flux_e;
-        bright = i;
-      }
-    }
-  }
-  std::vector<Detection> series = tracks[bright].detections;
-  std::vector<int> ids = {tracks[bright].track_id};
-  // Join later tracks that continue it.
+namespace {
+
+// The series of track `first` joined with the later tracks that continue it
+// (each the earliest to start within max_join_gap_s and
+// max_join_distance_px of where the series ended).
+std::vector<Detection> ChainFrom(const std::vector<Track>& tracks, size_t first,
+                                 const BurnoutOptions& options, std::vector<int>* ids) {
+  std::vector<Detection> series = tracks[first].detections;
+  ids->assign(1, tracks[first].track_id);
   std::vector<char> used(tracks.size(), 0);
-  used[bright] = 1;
-  for (bool joined = true; joined;) {
+  used[first] = 1;
+  for (bool joined = !series.empty(); joined;) {
     joined = false;
     const Detection& end = series.back();
     size_t pick = tracks.size();
@@ -141,13 +132,52 @@ BurnoutEstimate EstimateBurnout(const std::vector<Track>& tracks, const BurnoutO
     if (pick < tracks.size()) {
       used[pick] = 1;
       series.insert(series.end(), tracks[pick].detections.begin(), tracks[pick].detections.end());
-      ids.push_back(tracks[pick].track_id);
+      ids->push_back(tracks[pick].track_id);
       joined = true;
     }
   }
-  BurnoutEstimate estimate = EstimateBurnoutFromSeries(series, options);
-  if (!estimate.found && series.size() >= 2) {
-    // No drop: the end of the series, half a (median) sample step later.
+  return series;
+}
+
+}  // namespace
+
+BurnoutEstimate EstimateBurnout(const std::vector<Track>& tracks, const BurnoutOptions& options) {
+  options.Validate();
+  BurnoutEstimate none;
+  if (tracks.empty()) return none;
+  // Every track starts a chain; the chain with the largest drop is the
+  // target's boost. (The brightest track alone is not: re-entry heating
+  // can make the body brighter near impact than the plume was, and the
+  // plume's track often ends at burn-out where its centroid jumps.)
+  BurnoutEstimate best;
+  for (size_t i = 0; i < tracks.size(); ++i) {
+    if (tracks[i].detections.empty()) continue;
+    std::vector<int> ids;
+    const std::vector<Detection> series = ChainFrom(tracks, i, options, &ids);
+    BurnoutEstimate estimate = EstimateBurnoutFromSeries(series, options);
+    if (estimate.found && (!best.found || estimate.drop_log10 > best.drop_log10)) {
+      estimate.track_ids = ids;
+      best = estimate;
+    }
+  }
+  if (best.found) return best;
+
+  // No drop anywhere: the brightest track's chain simply ends (a body too
+  // dark to see after burn-out): its end, half a (median) sample step later.
+  size_t bright = 0;
+  double peak = -1.0;
+  for (size_t i = 0; i < tracks.size(); ++i) {
+    for (const Detection& d : tracks[i].detections) {
+      if (d.flux_e > peak) {
+        peak = d.flux_e;
+        bright = i;
+      }
+    }
+  }
+  std::vector<int> ids;
+  const std::vector<Detection> series = ChainFrom(tracks, bright, options, &ids);
+  BurnoutEstimate estimate;
+  if (series.size() >= 2) {
     std::vector<double> steps;
     for (size_t i = 1; i < series.size(); ++i) steps.push_back(series[i].t_s - series[i - 1].t_s);
     std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());

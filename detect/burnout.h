@@ -18,10 +18,12 @@
 // its last detection) is reported with method "track_end": that is only a
 // bound if the target left the field of view or went behind the Earth, which
 // the detector cannot tell.
-// The target's series is that of the confirmed track with the brightest
-// detection, joined with a later track that starts within max_join_gap_s of
-// its end and within max_join_distance_px of where it ended (at burn-out the
-// plume's centroid jumps to the body, which can break a track).
+// A series is a confirmed track joined with a later track that starts
+// within max_join_gap_s of its end and within max_join_distance_px of where
+// it ended (at burn-out the plume's centroid jumps to the body, which can
+// break a track), and so on. Every track starts such a chain; the target's
+// is the chain with the largest drop. Without any drop, the chain of the
+// track with the brightest detection gives "track_end".
 #pragma once
 
 #include <string>

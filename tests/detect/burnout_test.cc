@@ -82,6 +82,26 @@ TEST(Burnout, JoinsTheTrackThatContinuesAfterTheJump) {
   EXPECT_LT(std::fabs(b.t_s - 120.0), 0.2);
 }
 
+// Re-entry heating makes the body brighter near impact than the plume was:
+// the brightest detection is then not the boost's, and the plume's track
+// ended where its centroid jumped to the body, 7 px away.
+TEST(Burnout, BrightReentryDoesNotHideTheBoostDrop) {
+  std::mt19937_64 rng(6);
+  const auto series = Signature(400, 120.0, rng);
+  Track plume{1, "cam", {series.begin(), series.begin() + 205}};
+  Track body{2, "cam", {series.begin() + 206, series.end()}};
+  for (size_t k = 0; k < body.detections.size(); ++k) {
+    Detection& d = body.detections[k];
+    d.pixel += Eigen::Vector2d(5.0, 5.0);
+    if (k + 20 >= body.detections.size()) d.flux_e = 1e8;  // heating at the end
+  }
+  const BurnoutEstimate b = EstimateBurnout({body, plume}, BurnoutOptions{});
+  ASSERT_TRUE(b.found);
+  EXPECT_EQ(b.method, "log_flux_step");
+  EXPECT_EQ(b.track_ids, (std::vector<int>{1, 2}));
+  EXPECT_LT(std::fabs(b.t_s - 120.0), 0.2);
+}
+
 TEST(Burnout, DarkBodyEndsTheTrack) {
   std::mt19937_64 rng(5);
   const auto series = Signature(200, 1e9, rng);
