@@ -165,6 +165,21 @@ void CategoryLabel(PLINT axis, PLFLT value, char* label, PLINT length, PLPointer
   std::snprintf(label, static_cast<size_t>(length), "%s", (*g_categories)[static_cast<size_t>(r)].c_str());
 }
 
+// PLplot ends the process (exit) on a fatal error of its own, after calling
+// the handler set by plsexit: it says which plot failed and removes that
+// plot's temporary PNG. Nothing of the report has been written by then (the
+// page is written atomically after every plot), so the exit leaves no
+// partial output; the status is non-zero.
+const char* g_plot_title = nullptr;    // the plot being drawn, for the message
+const char* g_temporary_png = nullptr;  // its temporary file
+
+int OnPlplotExit(PLCHAR_VECTOR message) {
+  std::fprintf(stderr, "irtrack report: PLplot failed while drawing the plot '%s': %s\n",
+               g_plot_title != nullptr ? g_plot_title : "?", message != nullptr ? message : "");
+  if (g_temporary_png != nullptr) std::remove(g_temporary_png);
+  return 3;
+}
+
 // PLplot's state is global; an exception between plinit and plend would
 // leave a stream open, so End() runs in the destructor too.
 class PlplotSession {
@@ -178,6 +193,8 @@ class PlplotSession {
     if (active_) plend();
     active_ = false;
     g_categories = nullptr;
+    g_plot_title = nullptr;
+    g_temporary_png = nullptr;
   }
 
  private:
@@ -370,6 +387,10 @@ std::string RenderPng(const Plot& plot, RenderStats* stats) {
   } remove_png{png};
 
   PlplotSession session;
+  const std::string png_name = png.string();
+  g_plot_title = plot.title.c_str();
+  g_temporary_png = png_name.c_str();
+  plsexit(&OnPlplotExit);
   plsdev("pngcairo");
   plsfnam(png.c_str());
   plspage(0.0, 0.0, plot.width_px, plot.height_px, 0, 0);
