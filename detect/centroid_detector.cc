@@ -686,6 +686,7 @@ void DetectOptions::Validate() const {
   CheckRange("footprint_sigma_floor_px", footprint_sigma_floor_px, 0.0, 100.0);
   CheckRange("sharp_reject_sigma", sharp_reject_sigma, 0.0, 1e6);
   CheckRange("max_sources_per_frame", max_sources_per_frame, 1, 100000);
+  CheckRange("max_component_extent_px", max_component_extent_px, 4, 100000);
   CheckRange("curvature_box_bins", curvature_box_bins, 0, 64);
   CheckRange("shape_chi2_sigma", shape_chi2_sigma, 0.0, 1e6);
 }
@@ -939,6 +940,7 @@ void CentroidDetector::FindPeaks() {
       const int by = stats_.at<int>(label, cv::CC_STAT_TOP);
       const int bw = stats_.at<int>(label, cv::CC_STAT_WIDTH);
       const int bh = stats_.at<int>(label, cv::CC_STAT_HEIGHT);
+      if (bw > options_.max_component_extent_px || bh > options_.max_component_extent_px) continue;
       local.clear();
       for (int ry = by; ry < by + bh; ++ry) {
         const int* lab = labels_.ptr<int>(ry);

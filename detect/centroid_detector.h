@@ -127,6 +127,12 @@ struct DetectOptions {
   // this many sigma of their noise, is dropped before the fit (0: keep all).
   double sharp_reject_sigma = 5.0;
   int max_sources_per_frame = 64;     // brightest kept when a frame has more
+  // A connected component of the threshold mask wider or taller than this
+  // is not a source but an edge of the background (the Earth's limb in the
+  // field of a camera far from the target, a cloud edge): it is skipped, so
+  // its ridge of maxima neither costs a fit per pixel nor crowds the target
+  // out of max_sources_per_frame. A boost plume's component is ~10 px.
+  int max_component_extent_px = 64;
   // Half-width [bins] of the boxes that measure the background's curvature
   // (second derivatives), removed from the annulus mean so clutter peaks
   // and ridges do not become detections; 0 turns the correction off.

@@ -454,6 +454,28 @@ TEST(CentroidDetector, LocalGradientDoesNotBiasTheCentroid) {
   }
 }
 
+// A camera far from the target has the Earth's limb in its field: a step
+// of the background far above the noise. Its ridge is not a source, and a
+// target 20 px from it is still found and measured.
+TEST(CentroidDetector, LimbIsNotASourceAndDoesNotHideTheTarget) {
+  std::mt19937_64 rng(72);
+  SyntheticFrameSpec spec;
+  spec.width_px = 256;
+  spec.height_px = 256;
+  spec.psf_sigma_px = 0.7;
+  spec.step_e = 15000.0;  // ~400 DN at 40 e-/DN: space on the left, Earth on the right
+  spec.step_column_px = 120;
+  const Eigen::Vector2d target(160.3, 100.6);
+  spec.sources = {{target.x(), target.y(), FluxForSnr(spec, 30.0)}};
+  const auto dets = DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {});
+  const Detection* d = Nearest(dets, target, 1.0);
+  ASSERT_NE(d, nullptr);
+  EXPECT_LT((d->pixel - target).norm(), 0.3);
+  for (const Detection& e : dets) {
+    EXPECT_GT(std::fabs(e.pixel.x() - spec.step_column_px), 10.0) << e.pixel.transpose();
+  }
+}
+
 TEST(CentroidDetector, Issue4PlumeDecayIsFlaggedWithAnHonestCovariance) {
   std::mt19937_64 rng(47);
   SyntheticFrameSpec spec;

@@ -27,6 +27,11 @@ cv::Mat1w RenderSyntheticFrame(const SyntheticFrameSpec& spec, std::mt19937_64& 
       }
     }
   }
+  if (spec.step_e != 0.0) {
+    for (int y = 0; y < spec.height_px; ++y) {
+      for (int x = std::max(0, spec.step_column_px); x < spec.width_px; ++x) mean_e(y, x) += spec.step_e;
+    }
+  }
   if (spec.clutter_e > 0.0) {
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     for (int m = 0; m < kClutterModes; ++m) {

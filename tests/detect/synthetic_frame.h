@@ -37,6 +37,9 @@ struct SyntheticFrameSpec {
   // A linear background gradient [e- per px], zero at the frame's centre.
   double gradient_u_e_per_px = 0.0;
   double gradient_v_e_per_px = 0.0;
+  // A step of the background [e-] for columns >= step_column_px (a limb).
+  double step_e = 0.0;
+  int step_column_px = 0;
   double read_noise_e = 30.0;      // [e-]
   double gain_e_per_dn = 4.0;      // [e-/DN]
   double bias_dn = 200.0;          // [DN]
