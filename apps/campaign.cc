@@ -290,7 +290,7 @@ std::vector<std::string> RunsColumns(const CampaignDefinition& definition) {
        {"converged", "failure", "impact_error_km", "cep50_km", "cep90_km", "crlb_cep50_km", "inside_90", "nees",
         "position_error_m", "velocity_error_mps", "pos_err_x_m", "pos_err_y_m", "pos_err_z_m", "vel_err_x_mps",
         "vel_err_y_mps", "vel_err_z_mps", "rms_residual_px", "centroid_rms_px", "burnout_error_s",
-        "num_observations", "crlb_correlated_cep50_km"}) {
+        "num_observations", "crlb_correlated_cep50_km", "crlb_position_sigma_m"}) {
     c.push_back(name);
   }
   return c;
@@ -349,7 +349,9 @@ std::string RunCampaignJob(const CampaignDefinition& definition, long long job) 
     if (!row_failure.empty()) {
       f.push_back("0");
       f.push_back(CsvSafe(row_failure));
-      for (int i = 0; i < 19; ++i) f.push_back("");
+      // Every column after "failure" is empty.
+      const size_t before = 4 + definition.vary.size() + 2;
+      for (size_t i = before; i < RunsColumns(definition).size(); ++i) f.push_back("");
     } else {
       const estimate::Report& r = *report;
       estimate_time_s = result->run_time_s;
@@ -370,6 +372,7 @@ std::string RunCampaignJob(const CampaignDefinition& definition, long long job) 
       f.push_back(Num(r.burnout_error_s));
       f.push_back(std::to_string(r.num_observations));
       f.push_back(r.crlb_correlated_cep50_km > 0.0 ? Num(r.crlb_correlated_cep50_km) : std::string());
+      f.push_back(r.crlb_position_sigma_m > 0.0 ? Num(r.crlb_position_sigma_m) : std::string());
     }
     f.push_back(Num(run_time_s, 6));
     f.push_back(Num(estimate_time_s, 6));
@@ -490,10 +493,13 @@ std::vector<SummaryRow> Summarize(const CampaignDefinition& definition, const st
   const CsvTable t = CsvTable::Parse(runs_csv, "runs.csv");
   const size_t c_comb = t.Column("combination"), c_method = t.Column("method"), c_conv = t.Column("converged"),
                c_err = t.Column("impact_error_km"), c_nees = t.Column("nees"), c_in90 = t.Column("inside_90"),
-               c_cep = t.Column("cep50_km"), c_crlb = t.Column("crlb_cep50_km");
+               c_cep = t.Column("cep50_km"), c_crlb = t.Column("crlb_cep50_km"),
+               c_pos = t.Column("position_error_m"), c_crlb_pos = t.Column("crlb_position_sigma_m");
   struct Sample {
     long long runs = 0, failures = 0, inside = 0;
-    std::vector<double> err, nees, cep, crlb, ratio;
+    std::vector<double> err, nees, cep, crlb, ratio, crlb_pos;
+    double pos_sum2 = 0.0;
+    long long pos_n = 0;
   };
   std::map<std::pair<long long, std::string>, Sample> samples;
   for (size_t r = 0; r < t.rows(); ++r) {
@@ -516,6 +522,12 @@ std::vector<SummaryRow> Summarize(const CampaignDefinition& definition, const st
     if (std::isfinite(crlb)) s.crlb.push_back(crlb);
     if (std::isfinite(err) && std::isfinite(crlb) && crlb > 0.0) s.ratio.push_back(err / crlb);
     if (t.Text(r, c_in90) == "1") ++s.inside;
+    const double pos = t.Number(r, c_pos, true), crlb_pos = t.Number(r, c_crlb_pos, true);
+    if (std::isfinite(pos)) {
+      s.pos_sum2 += pos * pos;
+      ++s.pos_n;
+    }
+    if (std::isfinite(crlb_pos)) s.crlb_pos.push_back(crlb_pos);
   }
   std::vector<SummaryRow> rows;
   for (long long c = 0; c < definition.NumCombinations(); ++c) {
@@ -544,6 +556,8 @@ std::vector<SummaryRow> Summarize(const CampaignDefinition& definition, const st
       row.median_cep50_km = Quantile(s.cep, 0.5);
       row.median_crlb_cep50_km = Quantile(s.crlb, 0.5);
       row.median_ratio_to_crlb = Quantile(s.ratio, 0.5);
+      row.rms_position_error_m = s.pos_n > 0 ? std::sqrt(s.pos_sum2 / static_cast<double>(s.pos_n)) : nan;
+      row.median_crlb_position_sigma_m = Quantile(s.crlb_pos, 0.5);
       rows.push_back(row);
     }
   }
@@ -555,7 +569,8 @@ std::string SummaryCsv(const CampaignDefinition& definition, const std::vector<S
   for (const VaryKey& v : definition.vary) header.push_back(v.key());
   for (const char* name : {"runs", "failures", "median_impact_error_km", "p90_impact_error_km", "mean_nees",
                            "nees_lo95", "nees_hi95", "nees_consistent", "coverage_90", "median_cep50_km",
-                           "median_crlb_cep50_km", "median_ratio_to_crlb"}) {
+                           "median_crlb_cep50_km", "median_ratio_to_crlb", "rms_position_error_m",
+                           "median_crlb_position_sigma_m"}) {
     header.push_back(name);
   }
   std::string text = Join(header, ",") + "\n";
@@ -569,7 +584,8 @@ std::string SummaryCsv(const CampaignDefinition& definition, const std::vector<S
       f.push_back(Num(x));
     }
     f.push_back(std::isfinite(r.mean_nees) ? (r.nees_consistent ? "1" : "0") : "");
-    for (double x : {r.coverage_90, r.median_cep50_km, r.median_crlb_cep50_km, r.median_ratio_to_crlb}) {
+    for (double x : {r.coverage_90, r.median_cep50_km, r.median_crlb_cep50_km, r.median_ratio_to_crlb,
+                     r.rms_position_error_m, r.median_crlb_position_sigma_m}) {
       f.push_back(Num(x));
     }
     text += Join(f, ",") + "\n";

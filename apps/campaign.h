@@ -141,6 +141,9 @@ struct SummaryRow {
   bool nees_consistent = false;
   double coverage_90 = 0.0;
   double median_cep50_km = 0.0, median_crlb_cep50_km = 0.0, median_ratio_to_crlb = 0.0;
+  // Position at the epoch: the RMS of the error norm over the converged
+  // runs and the median bound on it (runs.csv crlb_position_sigma_m).
+  double rms_position_error_m = 0.0, median_crlb_position_sigma_m = 0.0;
 };
 // From runs.csv text (statistics over the converged rows of each
 // combination and method; NaN where there are none).

@@ -2,6 +2,7 @@
 #include "report/campaign_report.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <map>
@@ -128,13 +129,57 @@ KeyAxis MakeKeyAxis(const CsvTable& runs, size_t column) {
   return axis;
 }
 
-// Impact error against one varied key (or, with key_column < 0, against the
-// run number).
-ReportFigure ImpactErrorFigure(const CampaignData& c, const std::string& key, long key_column,
-                               const ReportOptions& o) {
+// What an error figure plots: a runs.csv error column against a varied key
+// (or the run number), a statistic of it per value and method, and the
+// Cramer-Rao bound column beside it.
+struct ErrorFigureSpec {
+  std::string error_column, bound_column;
+  std::string noun;          // "Impact error"
+  std::string y_label;       // with its unit
+  std::string bound_label;   // legend entry of the bound
+  bool rms = false;          // the statistic: false median, true root mean square
+  std::string caption_what;  // caption: what the error and the bound are
+};
+
+ErrorFigureSpec ImpactErrorSpec() {
+  return {"impact_error_km", "crlb_cep50_km", "Impact error", "impact error [km]", "CRLB CEP50, median", false,
+          "Impact error of every converged run (runs.csv impact_error_km), the median per value and method, and the "
+          "median Cramér-Rao CEP50 of the same runs (crlb_cep50_km; a CEP50 is the median miss distance, so this is "
+          "what the median error would be at the bound)."};
+}
+
+// Present in runs.csv from the campaign version that added
+// crlb_position_sigma_m; older campaign directories have no such figure.
+ErrorFigureSpec PositionErrorSpec() {
+  return {"position_error_m", "crlb_position_sigma_m", "Position error at the epoch", "position error [m]",
+          "CRLB sqrt(trace), median", true,
+          "Error of the estimated position at the epoch (runs.csv position_error_m, its norm) of every converged run, "
+          "its root mean square per value and method, and the median Cramér-Rao bound on that RMS "
+          "(crlb_position_sigma_m, the square root of the trace of the bound's position block). Unlike the impact "
+          "error it does not carry the terminal-phase drag, so it shows what the viewing geometry and the centroids "
+          "allow."};
+}
+
+double Rms(const std::vector<double>& v) {
+  double sum = 0.0;
+  size_t n = 0;
+  for (double x : v) {
+    if (!std::isfinite(x)) continue;
+    sum += x * x;
+    ++n;
+  }
+  return n > 0 ? std::sqrt(sum / static_cast<double>(n)) : std::nan("");
+}
+
+// An error column against one varied key (or, with key_column < 0, against
+// the run number).
+ReportFigure ErrorFigure(const CampaignData& c, const std::string& key, long key_column, const ReportOptions& o,
+                         const ErrorFigureSpec& spec) {
   const CsvTable& r = c.runs;
-  const size_t c_method = r.Column("method"), c_err = r.Column("impact_error_km"), c_conv = r.Column("converged"),
-               c_crlb = r.Column("crlb_cep50_km"), c_run = r.Column("run");
+  const size_t c_method = r.Column("method"), c_err = r.Column(spec.error_column), c_conv = r.Column("converged"),
+               c_crlb = r.Column(spec.bound_column), c_run = r.Column("run");
+  const std::string stat = spec.rms ? "RMS" : "median";
+  auto statistic = [&](const std::vector<double>& v) { return spec.rms ? Rms(v) : Median(v); };
   const std::vector<std::string> methods = Unique(r, c_method);
   KeyAxis axis;
   if (key_column >= 0) {
@@ -149,8 +194,8 @@ ReportFigure ImpactErrorFigure(const CampaignData& c, const std::string& key, lo
                                                 *std::min_element(axis.position.begin(), axis.position.end()));
   // Methods side by side about each value, so their points do not hide each other.
   const double step = key_column < 0 ? 0.0 : axis.numeric ? (axis.values.size() > 1 ? 0.012 * span : 0.05) : 0.12;
-  Plot p = BasePlot(o, key_column >= 0 ? "Impact error against " + key : "Impact error of each run",
-                    key_column >= 0 ? key : "run", "impact error [km]");
+  Plot p = BasePlot(o, key_column >= 0 ? spec.noun + " against " + key : spec.noun + " of each run",
+                    key_column >= 0 ? key : "run", spec.y_label);
   if (!axis.numeric) p.x_categories = axis.values;
   p.legend = LegendPosition::kTopRight;
   const size_t key_col = key_column >= 0 ? static_cast<size_t>(key_column) : c_run;
@@ -170,29 +215,28 @@ ReportFigure ImpactErrorFigure(const CampaignData& c, const std::string& key, lo
       per_value[r.Text(i, key_col)].push_back(e);
     }
     p.series.push_back(std::move(points));
-    Series median;
-    median.label = methods[mi] + ", median";
-    median.mark = Mark::kLinePoints;
-    median.color = MethodColor(methods[mi], mi);
-    median.symbol_scale = 2.0;
+    Series central;
+    central.label = methods[mi] + ", " + stat;
+    central.mark = Mark::kLinePoints;
+    central.color = MethodColor(methods[mi], mi);
+    central.symbol_scale = 2.0;
     if (key_column >= 0) {
       for (size_t v = 0; v < axis.values.size(); ++v) {
-        median.x.push_back(axis.position[v] + shift);
-        median.y.push_back(Median(per_value[axis.values[v]]));
+        central.x.push_back(axis.position[v] + shift);
+        central.y.push_back(statistic(per_value[axis.values[v]]));
       }
     } else {
       std::vector<double> all;
       for (auto& [value, errors] : per_value) all.insert(all.end(), errors.begin(), errors.end());
-      const double m = Median(all);
-      median.mark = Mark::kDashed;
-      median.x = {axis.position.front(), axis.position.back()};
-      median.y = {m, m};
+      const double m = statistic(all);
+      central.mark = Mark::kDashed;
+      central.x = {axis.position.front(), axis.position.back()};
+      central.y = {m, m};
     }
-    p.series.push_back(std::move(median));
+    p.series.push_back(std::move(central));
   }
-  // The bound: the median CRLB CEP50 per value (a CEP50 is the median miss
-  // distance, so this is what the median error would be at the bound). The
-  // subpixel rows carry it (both methods are bounded by the same data).
+  // The bound, per value: the median over the runs. The subpixel rows carry
+  // it (both methods are bounded by the same data).
   const bool have_subpixel = std::find(methods.begin(), methods.end(), "subpixel") != methods.end();
   std::map<std::string, std::vector<double>> crlb;
   for (size_t i = 0; i < r.rows(); ++i) {
@@ -200,7 +244,7 @@ ReportFigure ImpactErrorFigure(const CampaignData& c, const std::string& key, lo
     crlb[r.Text(i, key_col)].push_back(CellNumber(r, i, c_crlb));
   }
   Series bound;
-  bound.label = "CRLB CEP50, median";
+  bound.label = spec.bound_label;
   bound.color = Color::kGreen;
   bound.width = 2.5;
   if (key_column >= 0) {
@@ -219,15 +263,17 @@ ReportFigure ImpactErrorFigure(const CampaignData& c, const std::string& key, lo
   }
   p.series.push_back(std::move(bound));
   p.log_y = SpansADecade(p);
-  std::string caption = key_column >= 0
-                            ? "Impact error of every converged run (runs.csv) against " + key +
-                                  ", the median per value and method, and the median Cramér-Rao CEP50 of the same "
-                                  "runs (crlb_cep50_km). Methods are drawn side by side about each value. The y axis is "
-                                  "logarithmic when the values span a factor of 10 or more."
-                            : "Impact error of every converged run (runs.csv), the median per method (dashed) and the "
-                              "median Cramér-Rao CEP50 (crlb_cep50_km).";
+  std::string caption = spec.caption_what;
+  if (key_column >= 0) {
+    caption += " Against " + key + "; methods are drawn side by side about each value. The y axis is logarithmic "
+               "when the values span a factor of 10 or more.";
+  } else {
+    caption += " Per run; the dashed line is the " + stat + " of each method.";
+  }
   if (c.varied_keys.size() > 1 && key_column >= 0) caption += " Runs of all values of the other varied keys are pooled.";
-  return {"Impact error", "impact error against " + key, caption, std::move(p)};
+  std::string lower = spec.noun;
+  if (!lower.empty()) lower[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(lower[0])));
+  return {spec.noun, lower + " against " + (key_column >= 0 ? key : std::string("run")), caption, std::move(p)};
 }
 
 struct Combinations {
@@ -382,11 +428,15 @@ CampaignData ReadCampaignDir(const fs::path& dir) {
 
 std::vector<ReportFigure> CampaignFigures(const CampaignData& c, const ReportOptions& o) {
   std::vector<ReportFigure> out;
-  if (c.varied_keys.empty()) {
-    out.push_back(ImpactErrorFigure(c, "", -1, o));
-  } else {
-    for (const std::string& key : c.varied_keys) {
-      out.push_back(ImpactErrorFigure(c, key, static_cast<long>(c.runs.Column(key)), o));
+  std::vector<ErrorFigureSpec> specs = {ImpactErrorSpec()};
+  if (c.runs.HasColumn("crlb_position_sigma_m")) specs.push_back(PositionErrorSpec());
+  for (const ErrorFigureSpec& spec : specs) {
+    if (c.varied_keys.empty()) {
+      out.push_back(ErrorFigure(c, "", -1, o, spec));
+    } else {
+      for (const std::string& key : c.varied_keys) {
+        out.push_back(ErrorFigure(c, key, static_cast<long>(c.runs.Column(key)), o, spec));
+      }
     }
   }
   out.push_back(PerCombinationFigure(

@@ -147,6 +147,8 @@ std::string PartialLine(const CampaignDefinition& d, long long c, long long r, c
     f[f.size() - rest + 3] = num(crlb);            // crlb_cep50_km
     f[f.size() - rest + 4] = inside ? "1" : "0";   // inside_90
     f[f.size() - rest + 5] = num(nees);            // nees
+    f[f.size() - rest + 6] = num(10 * err_km);     // position_error_m
+    f[f.size() - 3] = num(5 * crlb);               // crlb_position_sigma_m
   }
   f[f.size() - 2] = "12.5";
   std::string line;
@@ -234,6 +236,8 @@ TEST(Summarize, StatisticsPerCombinationAndMethod) {
   EXPECT_DOUBLE_EQ(s.median_cep50_km, 4.0);
   EXPECT_DOUBLE_EQ(s.median_crlb_cep50_km, 2.0);
   EXPECT_DOUBLE_EQ(s.median_ratio_to_crlb, 1.0);
+  EXPECT_NEAR(s.rms_position_error_m, std::sqrt((10.0 * 10 + 20 * 20 + 40 * 40) / 3.0), 1e-12);
+  EXPECT_DOUBLE_EQ(s.median_crlb_position_sigma_m, 10.0);
   const SummaryRow& p = rows[1];
   EXPECT_EQ(p.method, "paper");
   EXPECT_EQ(p.failures, 1);
@@ -250,8 +254,8 @@ TEST(Summarize, StatisticsPerCombinationAndMethod) {
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "combination,method,render.optics.psf_sigma_px,runs,failures,median_impact_error_km,"
             "p90_impact_error_km,mean_nees,nees_lo95,nees_hi95,nees_consistent,coverage_90,median_cep50_km,"
-            "median_crlb_cep50_km,median_ratio_to_crlb");
-  EXPECT_NE(csv.find("\n1,subpixel,1.0,3,3,inf,inf,,,,,,,,inf\n"), std::string::npos) << csv;
+            "median_crlb_cep50_km,median_ratio_to_crlb,rms_position_error_m,median_crlb_position_sigma_m");
+  EXPECT_NE(csv.find("\n1,subpixel,1.0,3,3,inf,inf,,,,,,,,inf,,\n"), std::string::npos) << csv;
   EXPECT_NE(SummaryTable(d, rows).find("render.optics.psf_sigma_px"), std::string::npos);
 }
 
