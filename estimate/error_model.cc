@@ -180,6 +180,66 @@ void WhitenSequences(const ErrorModel& model, const std::vector<Observation>& ob
   }
 }
 
+NormalPoints MakeNormalPoints(const std::vector<Observation>& observations, double block_s) {
+  IRTRACK_CHECK(block_s >= 0.0) << "normal point length " << block_s;
+  int num_cameras = 0;
+  for (const Observation& o : observations) num_cameras = std::max(num_cameras, o.camera_index + 1);
+  struct Block {
+    double first_t, sum_t;
+    int camera;
+    std::vector<size_t> members;
+  };
+  std::vector<Block> blocks;
+  for (const std::vector<size_t>& sequence : SequencesByCamera(observations, num_cameras)) {
+    for (const size_t i : sequence) {
+      const Observation& o = observations[i];
+      if (blocks.empty() || blocks.back().camera != o.camera_index || !(o.t_s - blocks.back().first_t < block_s)) {
+        blocks.push_back({o.t_s, 0.0, o.camera_index, {}});
+      }
+      blocks.back().sum_t += o.t_s;
+      blocks.back().members.push_back(i);
+    }
+  }
+  // Time order across cameras (each camera's points stay in time order).
+  std::stable_sort(blocks.begin(), blocks.end(), [](const Block& a, const Block& b) { return a.first_t < b.first_t; });
+  NormalPoints out;
+  for (Block& b : blocks) {
+    Observation p;
+    p.camera_index = b.camera;
+    p.t_s = b.sum_t / static_cast<double>(b.members.size());
+    out.points.push_back(p);
+    out.members.push_back(std::move(b.members));
+  }
+  return out;
+}
+
+Eigen::MatrixXd CompressToNormalPoints(const NormalPoints& normal_points, const Eigen::Ref<const Eigen::MatrixXd>& rows) {
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(2 * static_cast<Eigen::Index>(normal_points.points.size()), rows.cols());
+  for (size_t p = 0; p < normal_points.members.size(); ++p) {
+    const std::vector<size_t>& members = normal_points.members[p];
+    for (const size_t i : members) {
+      IRTRACK_CHECK(2 * static_cast<Eigen::Index>(i) + 1 < rows.rows()) << "two rows per observation";
+      out.middleRows<2>(2 * static_cast<Eigen::Index>(p)) += rows.middleRows<2>(2 * static_cast<Eigen::Index>(i));
+    }
+    out.middleRows<2>(2 * static_cast<Eigen::Index>(p)) /= std::sqrt(static_cast<double>(members.size()));
+  }
+  return out;
+}
+
+Eigen::MatrixXd ApplyErrorModel(const ErrorModel& model, const std::vector<Observation>& observations,
+                                const Eigen::Ref<const Eigen::MatrixXd>& rows) {
+  if (model.IsWhite()) return rows;
+  if (model.normal_point_s > 0.0) {
+    const NormalPoints np = MakeNormalPoints(observations, model.normal_point_s);
+    Eigen::MatrixXd compressed = CompressToNormalPoints(np, rows);
+    WhitenSequences(model, np.points, compressed);
+    return compressed;
+  }
+  Eigen::MatrixXd out = rows;
+  WhitenSequences(model, observations, out);
+  return out;
+}
+
 namespace {
 
 // -2 log of the restricted likelihood (constants dropped) as a function of
@@ -299,6 +359,7 @@ std::string DescribeErrorModel(const ErrorModel& model, const std::vector<std::s
         << std::sqrt(m.white_variance) << " sigma + correlated " << std::sqrt(m.correlated_variance)
         << " sigma, tau " << m.correlation_time_s << " s";
   }
+  if (model.normal_point_s > 0.0) out << " (on " << model.normal_point_s << " s normal points)";
   return out.str();
 }
 

@@ -30,6 +30,19 @@
 // What the fit absorbs (errors that look like a trajectory change) is not
 // in the residuals: the model is a lower bound on the real correlation,
 // tighter the longer the window is compared with tau.
+//
+// Normal points (normal_point_s, as in satellite laser ranging): the model
+// is fitted to, and applied on, each camera's whitened residuals summed
+// over consecutive blocks of that length and divided by sqrt(count), not
+// on single frames. A trajectory over minutes sees only the slow part of
+// the errors; within a block the Jacobian is constant to first order, so
+// the blocks keep its information. What they remove is the fast part a
+// single time constant cannot describe: the PSF fit's pixel-phase error
+// oscillates once per pixel the target crosses (~0.5 s on paper.yaml)
+// and averages to zero over a crossing, but fitted per frame it looks like
+// a 0.4 s Gauss-Markov process whose low-frequency power is 1.7x too high
+// (measured against the truth: the variance of 20-50 s block means is the
+// white one).
 #pragma once
 
 #include <Eigen/Core>
@@ -51,6 +64,8 @@ struct ErrorModel {
   // One per camera (index as Observation::camera_index); empty = white, as
   // the detector's covariances say.
   std::vector<CameraErrorModel> cameras;
+  // [s] the model holds for normal points of this length (0: per observation).
+  double normal_point_s = 0.0;
   bool IsWhite() const { return cameras.empty(); }
 };
 
@@ -61,7 +76,24 @@ struct ErrorModelOptions {
   double max_correlation_time_s = 300.0;
   double min_white_variance = 0.05;  // floor, so the whitening stays well posed
   int max_reml_iterations = 40;
+  // [s] block length of the normal points the model is fitted on (0: each
+  // observation): longer than a pixel crossing of the target, shorter than
+  // the correlation of the clutter it crosses.
+  double normal_point_s = 2.0;
 };
+
+// Normal points of a sequence of observations: per camera, consecutive
+// observations less than block_s after the block's first one.
+struct NormalPoints {
+  std::vector<Observation> points;          // t_s the mean time, camera_index; nothing else used
+  std::vector<std::vector<size_t>> members;  // the observations of each point
+};
+NormalPoints MakeNormalPoints(const std::vector<Observation>& observations, double block_s);
+
+// Rows whitened per observation (2 per observation) to rows per normal point:
+// each axis summed over the point's observations and divided by sqrt(count),
+// so white unit-variance rows stay white with unit variance.
+Eigen::MatrixXd CompressToNormalPoints(const NormalPoints& normal_points, const Eigen::Ref<const Eigen::MatrixXd>& rows);
 
 // The model fitted to whitened residuals (one 2-vector per observation,
 // z_i = S_i (predicted - observed)) of a white-noise fit.
@@ -77,6 +109,12 @@ ErrorModel EstimateErrorModel(const std::vector<Observation>& observations,
 // log det Sigma (0 for a white model).
 void WhitenSequences(const ErrorModel& model, const std::vector<Observation>& observations,
                      Eigen::Ref<Eigen::MatrixXd> rows, double* log_det_sigma = nullptr);
+
+// Sigma^-1/2 of the model on rows whitened per observation, as a new matrix:
+// for a model of normal points (normal_point_s > 0, not white) the rows are
+// first compressed to its normal points, so the result has 2 rows per point.
+Eigen::MatrixXd ApplyErrorModel(const ErrorModel& model, const std::vector<Observation>& observations,
+                                const Eigen::Ref<const Eigen::MatrixXd>& rows);
 
 // Refines `start` by restricted maximum likelihood (REML): the parameters
 // that maximize the likelihood of the residuals of the linearized fit

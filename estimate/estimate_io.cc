@@ -93,6 +93,8 @@ std::string EstimateYaml(const EstimationResult& result) {
     out << YAML::Key << "error_model" << YAML::Value << YAML::BeginMap;
     out << YAML::Key << "kind" << YAML::Value << (e.error_model.IsWhite() ? "white" : "gauss_markov");
     if (!e.error_model.IsWhite()) {
+      // [s] the model's normal points (0: per observation).
+      out << YAML::Key << "normal_point_s" << YAML::Value << e.error_model.normal_point_s;
       out << YAML::Key << "cameras" << YAML::Value << YAML::BeginSeq;
       for (size_t c = 0; c < e.error_model.cameras.size(); ++c) {
         const CameraErrorModel& m = e.error_model.cameras[c];
@@ -198,6 +200,7 @@ StoredEstimate ReadEstimateYaml(const fs::path& path) {
   s.white_covariance = s.full_covariance;
   if (const auto em = r.OptionalMap("error_model")) {
     if (em->Choice("kind", {"white", "gauss_markov"}) == "gauss_markov") {
+      s.error_model.normal_point_s = em->NumberOr("normal_point_s", 0.0, 0.0, 3600.0);
       for (const ConfigReader& c : em->MapList("cameras")) {
         CameraErrorModel m;
         c.String("id");

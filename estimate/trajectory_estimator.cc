@@ -91,14 +91,17 @@ Eigen::Matrix<double, 7, 1> ScaleVector(const StateParameterization& parameteriz
 // squares) and the drag prior as a row of its own. Leaves p, q at the
 // solution and returns the covariance of the scaled parameters, or nullopt
 // when the normal matrix is singular.
+// With `normal_points`, `jacobian` holds their rows (2 per point) and the
+// model is theirs; the residuals are compressed the same way each step.
 std::optional<Matrix7d> RefineCorrelated(const std::vector<Observation>& observations, const ProblemModel& model,
                                          const EstimateOptions& options, const ErrorModel& error_model,
                                          const std::vector<double>& row_weights, Eigen::MatrixXd jacobian,
-                                         bool fit_drag, TrajectoryCache& cache, double* p, double* q,
-                                         int* iterations) {
+                                         const NormalPoints* normal_points, bool fit_drag, TrajectoryCache& cache,
+                                         double* p, double* q, int* iterations) {
   const Eigen::Index n = jacobian.cols();
   const double prior_information = fit_drag ? 1.0 / (options.drag_log_sigma * options.drag_log_sigma) : 0.0;
-  WhitenSequences(error_model, observations, jacobian);
+  const std::vector<Observation>& sequence = normal_points != nullptr ? normal_points->points : observations;
+  WhitenSequences(error_model, sequence, jacobian);
   Eigen::MatrixXd a = jacobian.transpose() * jacobian;
   if (fit_drag) a(6, 6) += prior_information;
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(a);
@@ -115,8 +118,9 @@ std::optional<Matrix7d> RefineCorrelated(const std::vector<Observation>& observa
       const double w = row_weights[i];
       r.segment<2>(2 * static_cast<Eigen::Index>(i)) = w * Eigen::Vector2d(ri[0], ri[1]);
     }
-    WhitenSequences(error_model, observations, r);
-    Eigen::VectorXd g = jacobian.transpose() * r;
+    Eigen::VectorXd rs = normal_points != nullptr ? Eigen::VectorXd(CompressToNormalPoints(*normal_points, r)) : r;
+    WhitenSequences(error_model, sequence, rs);
+    Eigen::VectorXd g = jacobian.transpose() * rs;
     if (fit_drag) g(6) += prior_information * (*q);
     const Eigen::VectorXd step = -ldlt.solve(g);
     for (int i = 0; i < 6; ++i) p[i] += step[i];
@@ -250,18 +254,15 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
   out.white_covariance = out.covariance;
 
   if (correlated_errors && options.error_model == EstimateOptions::ErrorModelKind::kGaussMarkov) {
-    std::vector<Eigen::Vector2d> z(observations.size());
     std::vector<double> row_weights(observations.size(), 1.0);
     for (size_t i = 0; i < observations.size(); ++i) {
-      z[i] = SqrtInformation(observations[i].covariance) * out.residuals_px[i];
       // Ceres' Huber weight on the block's squared norm, as the white fit used it.
-      const double norm = z[i].norm(), k = options.robust_loss_sigma;
+      const double norm = (SqrtInformation(observations[i].covariance) * out.residuals_px[i]).norm();
+      const double k = options.robust_loss_sigma;
       if (robust && k > 0.0 && norm > k) row_weights[i] = std::sqrt(k / norm);
     }
-    const ErrorModel moments = EstimateErrorModel(observations, z, static_cast<int>(model.cameras.size()),
-                                                  options.error_model_options);
-    // REML at the white solution (the linearized problem): the moment fit
-    // misses what the trajectory absorbed of the slow errors.
+    // The white fit's whitened Jacobian and residuals, Huber-weighted, at
+    // its solution: per observation, or per normal point.
     Eigen::VectorXd r_white;
     Eigen::MatrixXd j_white = CachedWhitenedJacobian(observations, model, cache, p, &q, &r_white);
     for (Eigen::Index i = 0; i < j_white.rows(); ++i) {
@@ -270,20 +271,40 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
       r_white[i] *= w;
     }
     const Eigen::Index n_cols = fit_drag ? 7 : 6;
+    const double normal_point_s = options.error_model_options.normal_point_s;
+    std::optional<NormalPoints> normal_points;
+    if (normal_point_s > 0.0) {
+      normal_points = MakeNormalPoints(observations, normal_point_s);
+      Eigen::MatrixXd rows(j_white.rows(), n_cols + 1);
+      rows << j_white.leftCols(n_cols), r_white;
+      const Eigen::MatrixXd compressed = CompressToNormalPoints(*normal_points, rows);
+      j_white = compressed.leftCols(n_cols);
+      r_white = compressed.col(n_cols);
+    } else {
+      j_white = j_white.leftCols(n_cols).eval();
+    }
+    const std::vector<Observation>& sequence = normal_points ? normal_points->points : observations;
+    std::vector<Eigen::Vector2d> z(sequence.size());
+    for (size_t i = 0; i < sequence.size(); ++i) z[i] = r_white.segment<2>(2 * static_cast<Eigen::Index>(i));
+    const ErrorModel moments =
+        EstimateErrorModel(sequence, z, static_cast<int>(model.cameras.size()), options.error_model_options);
+    // REML at the white solution (the linearized problem): the moment fit
+    // misses what the trajectory absorbed of the slow errors.
     Eigen::MatrixXd prior_rows(fit_drag ? 1 : 0, n_cols + 1);
     if (fit_drag) {
       prior_rows.setZero();
       prior_rows(0, 6) = 1.0 / options.drag_log_sigma;
       prior_rows(0, 7) = q / options.drag_log_sigma;
     }
-    out.error_model = RefineErrorModelReml(observations, j_white.leftCols(n_cols), r_white, prior_rows, moments,
-                                           options.error_model_options);
+    out.error_model =
+        RefineErrorModelReml(sequence, j_white, r_white, prior_rows, moments, options.error_model_options);
+    if (!out.error_model.IsWhite()) out.error_model.normal_point_s = normal_point_s;
     double white_p[6];
     std::copy(p, p + 6, white_p);
     const double white_q = q;
     const std::optional<Matrix7d> gls =
-        RefineCorrelated(observations, model, options, out.error_model, row_weights, j_white.leftCols(n_cols),
-                         fit_drag, cache, p, &q, &s.gls_iterations);
+        RefineCorrelated(observations, model, options, out.error_model, row_weights, j_white,
+                         normal_points ? &*normal_points : nullptr, fit_drag, cache, p, &q, &s.gls_iterations);
     if (!gls) {
       // The white fit stands: restore it and say the model was not used.
       for (int i = 0; i < 6; ++i) p[i] = white_p[i];
@@ -398,7 +419,7 @@ Matrix7d CramerRaoBound(const std::vector<Observation>& observations, const Prob
   StateParameterization parameterization;
   parameterization.reference = state;
   Eigen::MatrixXd j = WhitenedJacobian(observations, model, state, 0.0, parameterization);
-  if (error_model != nullptr) WhitenSequences(*error_model, observations, j);
+  if (error_model != nullptr) j = ApplyErrorModel(*error_model, observations, j);
   Matrix7d fisher = j.transpose() * j;
   Matrix7d bound_scaled = Matrix7d::Zero();
   const bool with_drag = model.dynamics.drag.enabled && drag_log_sigma > 0.0;

@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 namespace irtrack::estimate {
@@ -146,6 +147,107 @@ TEST(ErrorModel, ShortSequencesStayWhite) {
     EXPECT_EQ(f.correlated_variance, 0.0);
     EXPECT_EQ(f.pairs, 0);
   }
+}
+
+// Normal points keep each camera's time order, the members of each block
+// within block_s of its first, and white unit rows white: with rows that
+// are constant over each block the normal matrix is unchanged.
+TEST(ErrorModel, NormalPointsKeepTheInformationOfSmoothRows) {
+  std::mt19937_64 rng(7);
+  const std::vector<Observation> obs = Sequence(200, 0.1, &rng);
+  const NormalPoints np = MakeNormalPoints(obs, 2.0);
+  size_t members = 0;
+  std::vector<double> last(2, -1e9);
+  for (size_t p = 0; p < np.points.size(); ++p) {
+    const int c = np.points[p].camera_index;
+    EXPECT_GT(np.points[p].t_s, last[static_cast<size_t>(c)]);
+    last[static_cast<size_t>(c)] = np.points[p].t_s;
+    const double first = obs[np.members[p].front()].t_s;
+    for (const size_t i : np.members[p]) {
+      EXPECT_EQ(obs[i].camera_index, c);
+      EXPECT_LT(obs[i].t_s - first, 2.0);
+    }
+    members += np.members[p].size();
+  }
+  EXPECT_EQ(members, obs.size());
+  EXPECT_LT(np.points.size(), obs.size() / 10);
+  // Rows that depend on the block only: J' J is kept exactly.
+  Eigen::MatrixXd rows(2 * static_cast<Eigen::Index>(obs.size()), 3);
+  for (size_t p = 0; p < np.points.size(); ++p) {
+    const double t = np.points[p].t_s;
+    for (const size_t i : np.members[p]) {
+      rows.row(2 * static_cast<Eigen::Index>(i)) << 1.0, t / 100.0, 0.0;
+      rows.row(2 * static_cast<Eigen::Index>(i) + 1) << 0.0, 1.0, std::sin(t / 30.0);
+    }
+  }
+  const Eigen::MatrixXd compressed = CompressToNormalPoints(np, rows);
+  EXPECT_LT((compressed.transpose() * compressed - rows.transpose() * rows).norm(),
+            1e-9 * (rows.transpose() * rows).norm());
+}
+
+// The PSF fit's pixel-phase error oscillates once per pixel crossed and
+// averages to zero over a crossing. Per frame it looks correlated; for the
+// mean of 5 minutes of frames it is not. The model fitted on 2 s normal
+// points must predict the variance of the mean that the errors really have
+// (here sigma^2 / N: the oscillation cancels over whole periods).
+TEST(ErrorModel, NormalPointsDoNotCountAPixelPhaseOscillationAsSlowError) {
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> white(0.0, 1.0);
+  std::uniform_real_distribution<double> phase(0.0, 2.0 * M_PI);
+  std::vector<Observation> obs;
+  for (int k = 0; k < 3000; ++k) {
+    Observation o;
+    o.camera_index = 0;
+    o.t_s = 0.1 * k;
+    obs.push_back(o);
+  }
+  // The fit: a bias per axis (what a trajectory absorbs first).
+  const Eigen::Index n = 2 * static_cast<Eigen::Index>(obs.size());
+  Eigen::MatrixXd j = Eigen::MatrixXd::Zero(n, 2);
+  for (Eigen::Index i = 0; i < n; ++i) j(i, i % 2) = 1.0;
+  double predicted_per_frame = 0.0, predicted_points = 0.0;
+  const int trials = 3;
+  for (int trial = 0; trial < trials; ++trial) {
+    Eigen::VectorXd r(n);
+    const double p0 = phase(rng), p1 = phase(rng);
+    for (size_t i = 0; i < obs.size(); ++i) {
+      const double t = obs[i].t_s;
+      // Period 0.45 s: 1.5 px per 0.67 s crossing, not a multiple of the frame step.
+      r[2 * i] = white(rng) + 1.2 * std::sin(2 * M_PI * t / 0.45 + p0);
+      r[2 * i + 1] = white(rng) + 1.2 * std::sin(2 * M_PI * t / 0.45 + p1);
+    }
+    r.array() -= r.mean();
+    for (const double block_s : {0.0, 2.0}) {
+      ErrorModelOptions options;
+      options.normal_point_s = block_s;
+      std::vector<Observation> seq = obs;
+      Eigen::MatrixXd jr(n, 3);
+      jr << j, r;
+      NormalPoints np;
+      if (block_s > 0.0) {
+        np = MakeNormalPoints(obs, block_s);
+        seq = np.points;
+        jr = CompressToNormalPoints(np, jr);
+      }
+      std::vector<Eigen::Vector2d> z(seq.size());
+      for (size_t i = 0; i < seq.size(); ++i) z[i] = jr.col(2).segment<2>(2 * static_cast<Eigen::Index>(i));
+      ErrorModel model = RefineErrorModelReml(seq, jr.leftCols(2), jr.col(2), Eigen::MatrixXd(0, 3),
+                                              EstimateErrorModel(seq, z, 1, options), options);
+      model.normal_point_s = block_s;
+      const Eigen::MatrixXd w = ApplyErrorModel(model, obs, j);
+      const double var_bias = (w.transpose() * w).inverse()(0, 0);
+      (block_s > 0.0 ? predicted_points : predicted_per_frame) += var_bias / trials;
+    }
+  }
+  // The truth: the mean's variance is that of the white part, 1 / N.
+  const double truth = 1.0 / static_cast<double>(obs.size());
+  std::printf("variance of the mean / truth: model per frame %.2f, on 2 s normal points %.2f\n",
+              predicted_per_frame / truth, predicted_points / truth);
+  EXPECT_GT(predicted_points / truth, 0.75);
+  EXPECT_LT(predicted_points / truth, 1.3);
+  // Per frame, one time constant takes the oscillation for slow error (the
+  // 1.7x seen on paper.yaml's real centroids).
+  EXPECT_GT(predicted_per_frame / truth, 1.3);
 }
 
 }  // namespace

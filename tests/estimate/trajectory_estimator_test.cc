@@ -216,11 +216,22 @@ TEST(TrajectoryEstimator, CorrelatedErrorsAreCountedOnceNotPerFrame) {
               << rg.nees_white << ") impact " << rg.impact_error_km << " km CEP50 " << rg.ellipse.cep50_m / 1e3
               << " km, correlated-model CRLB " << rg.crlb_correlated_cep50_km << " km, GN steps "
               << g.estimate.summary.gls_iterations << ", " << rg.error_model << ", t " << g.run_time_s << " s\n";
+    // Truth, in units of the stated 0.05 px: white 1, correlated 0.36, tau
+    // 10 s, per frame at 10 Hz. The model is of 2 s normal points (20
+    // frames summed / sqrt(20)): their variance is 1 + 0.36 (1/20) sum_ij
+    // phi^|i-j|, phi = exp(-0.1 / 10), and they stay correlated over ~tau.
+    EXPECT_DOUBLE_EQ(g.estimate.error_model.normal_point_s, 2.0);
+    const double phi = std::exp(-0.1 / 10.0);
+    double sum = 0.0;
+    for (int i = 0; i < 20; ++i) {
+      for (int j = 0; j < 20; ++j) sum += std::pow(phi, std::abs(i - j));
+    }
+    const double point_variance = 1.0 + 0.36 * sum / 20.0;
     for (const CameraErrorModel& m : g.estimate.error_model.cameras) {
-      // Truth, in units of the stated 0.05 px: white 1, correlated 0.36, tau 10 s.
-      EXPECT_NEAR(m.white_variance, 1.0, 0.1);
-      EXPECT_GT(m.correlated_variance, 0.1);
-      EXPECT_LT(m.correlated_variance, 0.6);
+      EXPECT_NEAR(m.white_variance + m.correlated_variance, point_variance, 0.4 * point_variance);
+      EXPECT_GT(m.correlated_variance, 0.5 * point_variance);
+      EXPECT_GT(m.correlation_time_s, 4.0);
+      EXPECT_LT(m.correlation_time_s, 25.0);
     }
     nees_white += rw.nees / runs;
     nees_gm += rg.nees / runs;
