@@ -145,19 +145,27 @@ BurnoutEstimate EstimateBurnout(const std::vector<Track>& tracks, const BurnoutO
   options.Validate();
   BurnoutEstimate none;
   if (tracks.empty()) return none;
-  // Every track starts a chain; the chain with the largest drop is the
-  // target's boost. (The brightest track alone is not: re-entry heating
-  // can make the body brighter near impact than the plume was, and the
-  // plume's track often ends at burn-out where its centroid jumps.)
+  // Every track starts a chain; of the chains with a drop, the target's is
+  // the one followed longest after it (the body flies on for minutes; a
+  // flickering fragment of the Earth's limb that dims is gone in seconds),
+  // then the largest drop. (The brightest track alone is not the target's:
+  // re-entry heating can make the body brighter near impact than the plume
+  // was, and the plume's track often ends at burn-out where its centroid
+  // jumps.)
   BurnoutEstimate best;
+  double best_after_s = -1.0;
   for (size_t i = 0; i < tracks.size(); ++i) {
     if (tracks[i].detections.empty()) continue;
     std::vector<int> ids;
     const std::vector<Detection> series = ChainFrom(tracks, i, options, &ids);
     BurnoutEstimate estimate = EstimateBurnoutFromSeries(series, options);
-    if (estimate.found && (!best.found || estimate.drop_log10 > best.drop_log10)) {
+    if (!estimate.found) continue;
+    const double after_s = series.back().t_s - estimate.t_s;
+    if (!best.found || after_s > best_after_s ||
+        (after_s == best_after_s && estimate.drop_log10 > best.drop_log10)) {
       estimate.track_ids = ids;
       best = estimate;
+      best_after_s = after_s;
     }
   }
   if (best.found) return best;

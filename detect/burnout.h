@@ -22,7 +22,8 @@
 // within max_join_gap_s of its end and within max_join_distance_px of where
 // it ended (at burn-out the plume's centroid jumps to the body, which can
 // break a track), and so on. Every track starts such a chain; the target's
-// is the chain with the largest drop. Without any drop, the chain of the
+// is, of the chains with a drop, the one that goes on longest after it
+// (then the largest drop). Without any drop, the chain of the
 // track with the brightest detection gives "track_end".
 #pragma once
 

@@ -34,6 +34,7 @@ void TrackerOptions::Validate() const {
   CheckRange("min_displacement_px", min_displacement_px, 0.0, 1e6);
   CheckRange("motion_chi2", motion_chi2, 0.0, 1e6);
   CheckRange("max_coast_s", max_coast_s, 0.0, 1e6);
+  CheckRange("stationary_min_duration_s", stationary_min_duration_s, 0.0, 1e9);
 }
 
 Tracker::Tracker(std::string camera_id, const TrackerOptions& options)
@@ -165,7 +166,15 @@ void Tracker::AddFrame(long long frame_index, double t_s, const std::vector<Dete
 std::vector<Track> Tracker::Tracks() const {
   std::vector<const State*> confirmed;
   for (const State& s : tracks_) {
-    if (s.confirmed) confirmed.push_back(&s);
+    if (!s.confirmed) continue;
+    const Detection& first = s.detections.front();
+    const Detection& last = s.detections.back();
+    const double duration_s = last.t_s - first.t_s;
+    if (options_.stationary_min_duration_s > 0.0 && duration_s >= options_.stationary_min_duration_s &&
+        (last.pixel - first.pixel).norm() < options_.min_speed_px_s * duration_s) {
+      continue;  // goes nowhere: a fixed structure, not a target
+    }
+    confirmed.push_back(&s);
   }
   std::sort(confirmed.begin(), confirmed.end(), [](const State* a, const State* b) {
     const Detection& da = a->detections.front();

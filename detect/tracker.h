@@ -48,6 +48,11 @@ struct TrackerOptions {
   double min_displacement_px = 1.5;       // [px] from the first detection, to confirm
   double motion_chi2 = 13.8;              // velocity significance (2 dof)
   double max_coast_s = 2.0;               // [s] a confirmed track ends after this gap
+  // A confirmed track that lasts at least this long but whose net speed
+  // (first to last detection) is below min_speed_px_s is not returned: a
+  // fragment of the Earth's limb or of a cloud edge wanders a few px back
+  // and forth, enough to confirm, but goes nowhere (0: no such check).
+  double stationary_min_duration_s = 10.0;
 
   // Throws ConfigError naming the field when a value is out of range.
   void Validate() const;
@@ -59,7 +64,8 @@ class Tracker {
 
   // Frames must come in increasing frame index (gaps allowed: missing frames).
   void AddFrame(long long frame_index, double t_s, const std::vector<Detection>& detections);
-  // The confirmed tracks so far (live and ended), ids by first detection.
+  // The confirmed tracks so far (live and ended) that are not stationary
+  // (stationary_min_duration_s), ids by first detection.
   std::vector<Track> Tracks() const;
 
  private:

@@ -102,6 +102,28 @@ TEST(Burnout, BrightReentryDoesNotHideTheBoostDrop) {
   EXPECT_LT(std::fabs(b.t_s - 120.0), 0.2);
 }
 
+// A fragment of the Earth's limb that flickers bright and dims again makes
+// a short track with a bigger drop than the boost's; the target's chain is
+// the one that is followed for minutes after its drop.
+TEST(Burnout, ShortFlickerWithABiggerDropIsNotTheBurnout) {
+  std::mt19937_64 rng(7);
+  const auto series = Signature(600, 120.0, rng, 2.0);
+  Track target{1, "cam", series};
+  Track flicker{2, "cam", {}};
+  for (int f = 0; f < 20; ++f) {
+    Detection d;
+    d.frame_index = 30 + f;
+    d.t_s = 103.0 + 0.1 * f;
+    d.flux_e = f < 10 ? 1e7 : 1e3;
+    d.pixel = Eigen::Vector2d(500.0, 600.0 + 0.5 * f);
+    flicker.detections.push_back(d);
+  }
+  const BurnoutEstimate b = EstimateBurnout({flicker, target}, BurnoutOptions{});
+  ASSERT_TRUE(b.found);
+  EXPECT_EQ(b.track_ids, (std::vector<int>{1}));
+  EXPECT_LT(std::fabs(b.t_s - 120.0), 0.2);
+}
+
 TEST(Burnout, DarkBodyEndsTheTrack) {
   std::mt19937_64 rng(5);
   const auto series = Signature(200, 1e9, rng);

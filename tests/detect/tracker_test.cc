@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "core/error.h"
@@ -108,6 +109,32 @@ TEST(Tracker, StationaryTargetIsNotConfirmed) {
     tracker.AddFrame(f, f / kFrameRateHz, {At(f, 10 + noise(rng), 20 + noise(rng), 0.1)});
   }
   EXPECT_TRUE(tracker.Tracks().empty());
+}
+
+// A fragment of the Earth's limb: a blob that wanders 6 px back and forth
+// (fast enough to confirm) for two minutes, but goes nowhere. It must not
+// become a track; the target beside it must.
+TEST(Tracker, WanderingFixedStructureIsNotATrack) {
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  std::vector<FrameDetections> frames;
+  for (int f = 0; f < 1200; ++f) {
+    FrameDetections fd;
+    fd.frame_index = f;
+    fd.t_s = f / kFrameRateHz;
+    const double t = fd.t_s;
+    fd.detections.push_back(At(f, 100.0 + 1.6 * t + noise(rng), 200.0 + 1.2 * t + noise(rng)));
+    fd.detections.push_back(At(f, 500.0 + 6.0 * std::sin(2 * M_PI * t / 20.0) + noise(rng),
+                               610.0 + 3.0 * std::sin(2 * M_PI * t / 13.0) + noise(rng), 0.3));
+    frames.push_back(fd);
+  }
+  const auto tracks = AssociateTracks("cam", frames, TrackerOptions{});
+  ASSERT_EQ(tracks.size(), 1u);
+  EXPECT_LT(tracks[0].detections.front().pixel.x(), 110.0);
+  // Without the check the wanderer is confirmed: the test sees it.
+  TrackerOptions off;
+  off.stationary_min_duration_s = 0.0;
+  EXPECT_EQ(AssociateTracks("cam", frames, off).size(), 2u);
 }
 
 TEST(Tracker, DeterministicAndRejectsOutOfOrderFrames) {
