@@ -30,6 +30,7 @@ void BurnoutOptions::Validate() const {
   CheckRange("min_samples_each_side", min_samples_each_side, 1, 100000);
   CheckRange("max_join_gap_s", max_join_gap_s, 0.0, 1e6);
   CheckRange("max_join_distance_px", max_join_distance_px, 0.0, 1e6);
+  CheckRange("min_followed_s", min_followed_s, 0.0, 1e6);
   CheckRange("knee_sigma", knee_sigma, 0.0, 1e3);
   CheckRange("knee_min_drop_log10", knee_min_drop_log10, 0.0, 10.0);
 }
@@ -145,15 +146,17 @@ BurnoutEstimate EstimateBurnout(const std::vector<Track>& tracks, const BurnoutO
   options.Validate();
   BurnoutEstimate none;
   if (tracks.empty()) return none;
-  // Every track starts a chain; of the chains with a drop, the target's is
-  // the one followed longest after it (the body flies on for minutes; a
-  // flickering fragment of the Earth's limb that dims is gone in seconds),
-  // then the largest drop. (The brightest track alone is not the target's:
-  // re-entry heating can make the body brighter near impact than the plume
-  // was, and the plume's track often ends at burn-out where its centroid
-  // jumps.)
+  // Every track starts a chain. The target's boost is the earliest drop
+  // that the tracker follows for min_followed_s after it (the body flies on
+  // for minutes; a flickering fragment of the Earth's limb that dims is gone
+  // in seconds, and a later track of the body can start bright where it
+  // left the limb and dim); without such a drop, the one followed longest.
+  // (The brightest track alone is not the target's: re-entry heating can
+  // make the body brighter near impact than the plume was, and the plume's
+  // track often ends at burn-out where its centroid jumps.)
   BurnoutEstimate best;
   double best_after_s = -1.0;
+  bool best_followed = false;
   for (size_t i = 0; i < tracks.size(); ++i) {
     if (tracks[i].detections.empty()) continue;
     std::vector<int> ids;
@@ -161,11 +164,20 @@ BurnoutEstimate EstimateBurnout(const std::vector<Track>& tracks, const BurnoutO
     BurnoutEstimate estimate = EstimateBurnoutFromSeries(series, options);
     if (!estimate.found) continue;
     const double after_s = series.back().t_s - estimate.t_s;
-    if (!best.found || after_s > best_after_s ||
-        (after_s == best_after_s && estimate.drop_log10 > best.drop_log10)) {
+    const bool followed = after_s >= options.min_followed_s;
+    bool better;
+    if (!best.found || followed != best_followed) {
+      better = !best.found || followed;
+    } else if (followed) {
+      better = estimate.t_s < best.t_s || (estimate.t_s == best.t_s && estimate.drop_log10 > best.drop_log10);
+    } else {
+      better = after_s > best_after_s;
+    }
+    if (better) {
       estimate.track_ids = ids;
       best = estimate;
       best_after_s = after_s;
+      best_followed = followed;
     }
   }
   if (best.found) return best;

@@ -22,8 +22,8 @@
 // within max_join_gap_s of its end and within max_join_distance_px of where
 // it ended (at burn-out the plume's centroid jumps to the body, which can
 // break a track), and so on. Every track starts such a chain; the target's
-// is, of the chains with a drop, the one that goes on longest after it
-// (then the largest drop). Without any drop, the chain of the
+// drop is the earliest that its chain follows for min_followed_s after it
+// (without one: the drop followed longest). Without any drop, the chain of the
 // track with the brightest detection gives "track_end".
 #pragma once
 
@@ -39,6 +39,7 @@ struct BurnoutOptions {
   int min_samples_each_side = 3;      // samples needed before and after the step
   double max_join_gap_s = 3.0;        // [s] gap allowed when joining two tracks
   double max_join_distance_px = 15.0; // [px]
+  double min_followed_s = 20.0;       // [s] a drop the target's track goes on after
   // The knee: the first sample of the decay below the boost level by
   // max(knee_sigma * the boost scatter, knee_min_drop_log10).
   double knee_sigma = 5.0;            // [sigma of log10 flux]

@@ -124,6 +124,22 @@ TEST(Burnout, ShortFlickerWithABiggerDropIsNotTheBurnout) {
   EXPECT_LT(std::fabs(b.t_s - 120.0), 0.2);
 }
 
+// The target's track broke where it passed the limb; the later piece starts
+// bright (merged with the limb) and dims: a drop followed for longer than
+// the boost's, but later. The boost's is the earliest drop followed for
+// min_followed_s.
+TEST(Burnout, TheEarliestFollowedDropIsTheBurnout) {
+  std::mt19937_64 rng(8);
+  const auto series = Signature(2000, 120.0, rng);
+  Track before{1, "cam", {series.begin(), series.begin() + 1000}};  // to 200 s
+  Track after{2, "cam", {series.begin() + 1200, series.end()}};     // from 220 s
+  for (size_t k = 0; k < 50; ++k) after.detections[k].flux_e *= 300.0;
+  const BurnoutEstimate b = EstimateBurnout({after, before}, BurnoutOptions{});
+  ASSERT_TRUE(b.found);
+  EXPECT_EQ(b.track_ids, (std::vector<int>{1}));
+  EXPECT_LT(std::fabs(b.t_s - 120.0), 0.2);
+}
+
 TEST(Burnout, DarkBodyEndsTheTrack) {
   std::mt19937_64 rng(5);
   const auto series = Signature(200, 1e9, rng);
