@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <map>
 
 #include "apps/campaign.h"
@@ -335,6 +336,7 @@ ReportFigure PerCombinationFigure(const CampaignData& c, const ReportOptions& o,
       const auto it = std::find(combos.ids.begin(), combos.ids.end(), s.Text(i, c_comb));
       const double x = static_cast<double>(it - combos.ids.begin()) + shift;
       const double y = CellNumber(s, i, c_value);
+      if (!std::isfinite(y)) continue;  // e.g. a median ratio the failures reach (inf): no point
       if (!lo_column.empty()) {
         bars.x.push_back(x);
         bars.y.push_back(y);
@@ -374,6 +376,8 @@ ReportFigure PerCombinationFigure(const CampaignData& c, const ReportOptions& o,
 double CellNumber(const CsvTable& t, size_t row, size_t column) {
   const std::string& s = t.Text(row, column);
   if (s.empty() || s == "nan" || s == "NaN" || s == "-") return std::nan("");
+  // summary.csv writes a quantile that the failed runs reach as inf.
+  if (s == "inf") return std::numeric_limits<double>::infinity();
   return t.Number(row, column, true);
 }
 

@@ -144,6 +144,25 @@ TEST(CampaignFigures, ImpactErrorAgainstTheKeyWithMediansAndTheBound) {
   EXPECT_EQ(figures[2].plot.series[0].y, (std::vector<double>{0.8, 0.8, 0.8}));
 }
 
+// summary.csv writes a quantile the failed runs reach as inf (a
+// combination where most runs failed): the page is still drawn, without
+// that point.
+TEST(CampaignFigures, AnInfiniteMedianRatioIsLeftOut) {
+  testutil::TempDir dir;
+  WriteFakeCampaign(dir.path(), {"4", "10", "30"}, "satellites[0].longitude_deg");
+  std::string summary = ReadFile(dir.path() / "summary.csv");
+  const size_t last = summary.rfind(",1.5\n");
+  ASSERT_NE(last, std::string::npos);
+  summary.replace(last, 5, ",inf\n");
+  WriteFileAtomically(dir.path() / "summary.csv", summary);
+  const CampaignData c = ReadCampaignDir(dir.path());
+  const std::vector<ReportFigure> figures = CampaignFigures(c, ReportOptions{});
+  const Plot& ratio = figures.back().plot;
+  ASSERT_EQ(ratio.series.size(), 3u);  // subpixel, paper, the line at 1
+  EXPECT_EQ(ratio.series[0].y.size(), 3u);
+  EXPECT_EQ(ratio.series[1].y.size(), 2u);
+}
+
 TEST(CampaignFigures, TextValuesAndNoVariedKey) {
   testutil::TempDir dir;
   WriteFakeCampaign(dir.path(), {"1"}, "");
