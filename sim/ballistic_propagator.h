@@ -164,7 +164,38 @@ Vector6<T> PropagateTo(const BallisticModel& model, double t0, const Vector6<T>&
   return x;
 }
 
+// State at fraction tau in [0, 1] of a step of signed length h from
+// (x0, f0) to (x1, f1), f the time derivatives: cubic Hermite, each
+// component with its own derivative (position with the velocity, velocity
+// with the acceleration). Over a 1 s step in vacuum its error is ~h^4/384
+// of the fourth derivative: ~1e-7 m and ~1e-10 m/s, far below the RK4 step's.
+template <typename T>
+Vector6<T> HermiteState(const Vector6<T>& x0, const Vector6<T>& f0, const Vector6<T>& x1, const Vector6<T>& f1,
+                        double h, double tau) {
+  const double t2 = tau * tau, t3 = t2 * tau;
+  const T h00(2.0 * t3 - 3.0 * t2 + 1.0), h10((t3 - 2.0 * t2 + tau) * h), h01(-2.0 * t3 + 3.0 * t2),
+      h11((t3 - t2) * h);
+  return h00 * x0 + h10 * f0 + h01 * x1 + h11 * f1;
+}
+
+// One RK4 step from x with its derivative k1 already known.
+template <typename T>
+Vector6<T> Rk4StepFrom(const BallisticModel& model, const Vector6<T>& x, const Vector6<T>& k1, double h,
+                       const T& drag_factor) {
+  const T hh(h);
+  const Vector6<T> k2 = BallisticDerivative(model, Vector6<T>(x + T(0.5) * hh * k1), drag_factor);
+  const Vector6<T> k3 = BallisticDerivative(model, Vector6<T>(x + T(0.5) * hh * k2), drag_factor);
+  const Vector6<T> k4 = BallisticDerivative(model, Vector6<T>(x + hh * k3), drag_factor);
+  return x + (hh / T(6.0)) * (k1 + T(2.0) * k2 + T(2.0) * k3 + k4);
+}
+
 // States at each of `times` (any order, any side of t0), in the same order.
+// The integration steps at the model's limits (equal steps over the rest of
+// the interval, as PropagateTo) from t0 towards the farthest time and does
+// not stop at the requested times: those between two steps come from the
+// steps' dense output (HermiteState). Observations of two unsynchronised
+// 10 Hz cameras are ~0.05 s apart; stepping onto each of them was ~20x the
+// work of 1 s steps in vacuum.
 template <typename T>
 std::vector<Vector6<T>> PropagateToTimes(const BallisticModel& model, double t0,
                                          const Vector6<T>& x0, const std::vector<double>& times,
@@ -173,22 +204,38 @@ std::vector<Vector6<T>> PropagateToTimes(const BallisticModel& model, double t0,
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return times[a] < times[b]; });
   std::vector<Vector6<T>> out(times.size());
-  // Backward from t0 for earlier times (descending), forward for later ones.
-  auto first_after = std::find_if(order.begin(), order.end(), [&](size_t i) { return times[i] >= t0; });
-  Vector6<T> x = x0;
-  double t = t0;
-  for (auto it = first_after; it != order.end(); ++it) {
-    x = PropagateTo(model, t, x, times[*it], drag_factor);
-    t = times[*it];
-    out[*it] = x;
-  }
-  x = x0;
-  t = t0;
-  for (auto it = std::make_reverse_iterator(first_after); it != order.rend(); ++it) {
-    x = PropagateTo(model, t, x, times[*it], drag_factor);
-    t = times[*it];
-    out[*it] = x;
-  }
+  constexpr double kSameTime = 1e-12;  // [s]
+  // One direction: `idx` in the order of increasing distance from t0.
+  auto sweep = [&](const std::vector<size_t>& idx) {
+    if (idx.empty()) return;
+    const double last = times[idx.back()];
+    const double direction = last >= t0 ? 1.0 : -1.0;
+    Vector6<T> x = x0;
+    Vector6<T> f = BallisticDerivative(model, x, drag_factor);
+    double t = t0;
+    size_t k = 0;
+    while (k < idx.size() && std::abs(times[idx[k]] - t) <= kSameTime) out[idx[k++]] = x;
+    while (k < idx.size()) {
+      const double limit = StepLimit(model, x);
+      const double remaining = std::abs(last - t);
+      const double h = direction * remaining / std::max(1.0, std::ceil(remaining / limit - 1e-9));
+      const Vector6<T> x1 = Rk4StepFrom(model, x, f, h, drag_factor);
+      const double t1 = t + h;
+      const Vector6<T> f1 = BallisticDerivative(model, x1, drag_factor);
+      // The requested times in (t, t1].
+      while (k < idx.size() && direction * (times[idx[k]] - t1) <= kSameTime) {
+        const double at = times[idx[k]];
+        out[idx[k]] = std::abs(at - t1) <= kSameTime ? x1 : HermiteState(x, f, x1, f1, h, (at - t) / h);
+        ++k;
+      }
+      x = x1;
+      f = f1;
+      t = t1;
+    }
+  };
+  const auto first_after = std::find_if(order.begin(), order.end(), [&](size_t i) { return times[i] >= t0; });
+  sweep(std::vector<size_t>(first_after, order.end()));
+  sweep(std::vector<size_t>(std::make_reverse_iterator(first_after), order.rend()));
   return out;
 }
 
