@@ -7,12 +7,13 @@
 # methods. Run it on an idle machine.
 #
 #   bench/campaign_bench.sh [BUILD_DIR] [SCENARIO] [RUNS]
-#   (defaults: build, tests/data/campaign/short.yaml, 4)
+#   (defaults: build, tests/data/campaign/short.yaml, 8: with 4 runs,
+#   2 per worker, one slow run skews the speed-up; 1.60x with 4, 2.06x with 8)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
 scenario=${2:-tests/data/campaign/short.yaml}
-runs=${3:-4}
+runs=${3:-8}
 irtrack=$build/apps/irtrack
 [ -x "$irtrack" ] || { echo "campaign_bench: no $irtrack (build first)" >&2; exit 1; }
 tmp=$(mktemp -d)
