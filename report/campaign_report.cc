@@ -335,8 +335,10 @@ ReportFigure PerCombinationFigure(const CampaignData& c, const ReportOptions& o,
       if (s.Text(i, c_method) != methods[mi]) continue;
       const auto it = std::find(combos.ids.begin(), combos.ids.end(), s.Text(i, c_comb));
       const double x = static_cast<double>(it - combos.ids.begin()) + shift;
-      const double y = CellNumber(s, i, c_value);
-      if (!std::isfinite(y)) continue;  // e.g. a median ratio the failures reach (inf): no point
+      // A median ratio the failures reach (inf) has no point: NaN, as an
+      // empty cell, so a line breaks there instead of bridging it.
+      const double cell = CellNumber(s, i, c_value);
+      const double y = std::isfinite(cell) ? cell : std::nan("");
       if (!lo_column.empty()) {
         bars.x.push_back(x);
         bars.y.push_back(y);

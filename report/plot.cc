@@ -386,8 +386,8 @@ std::string RenderPng(const Plot& plot, RenderStats* stats) {
     }
   } remove_png{png};
 
+  const std::string png_name = png.string();  // before the session: it outlives plend()
   PlplotSession session;
-  const std::string png_name = png.string();
   g_plot_title = plot.title.c_str();
   g_temporary_png = png_name.c_str();
   plsexit(&OnPlplotExit);

@@ -13,10 +13,12 @@
 // propagator is the pure midcourse model.
 //
 // Integration: classical 4th-order Runge-Kutta with fixed steps of at most
-// max_step_s (atmosphere_max_step_s below atmosphere_top_m), stepping
-// exactly onto every requested time, so unsynchronised cameras get their own
-// times. At 1 s steps in vacuum the local error is ~(h/806 s)^5 of the
-// orbit: far below a millimetre over a flight.
+// max_step_s (atmosphere_max_step_s below atmosphere_top_m). PropagateTo
+// steps exactly onto its end time; PropagateToTimes steps at the limits and
+// takes the requested times between steps from the steps' cubic-Hermite
+// dense output, so unsynchronised cameras get their own times without
+// shortening the steps. At 1 s steps in vacuum the local error is
+// ~(h/806 s)^5 of the orbit: far below a millimetre over a flight.
 #pragma once
 
 #include <Eigen/Core>
@@ -200,6 +202,7 @@ template <typename T>
 std::vector<Vector6<T>> PropagateToTimes(const BallisticModel& model, double t0,
                                          const Vector6<T>& x0, const std::vector<double>& times,
                                          const T& drag_factor = T(1.0)) {
+  for (const double t : times) IRTRACK_CHECK(std::isfinite(t)) << "requested time " << t;
   std::vector<size_t> order(times.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return times[a] < times[b]; });

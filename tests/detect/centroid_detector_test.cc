@@ -401,11 +401,6 @@ TEST(CentroidDetector, Issue4ClutterPeaksMakeFewFalseAlarms) {
   EXPECT_LE(with_correction, 4);
 }
 
-// Issue 4: a body with a fading plume trailing it (the ~4 s after burn-out)
-// is compact enough for a PSF fit, but the fit's position is pulled towards
-// the plume by far more than its noise-only covariance says. The detection
-// is flagged (shape mismatch or extended) and its covariance covers the
-// offset from the body.
 // A background gradient under the PSF moves a fit with a constant
 // background by ~8 pi sigma^4 g / flux. The clutter of the reference
 // scenario (scale 48 px, 3 %) gives ~0.01 px that lasts as long as the
@@ -456,16 +451,17 @@ TEST(CentroidDetector, LocalGradientDoesNotBiasTheCentroid) {
 
 // A camera far from the target has the Earth's limb in its field: a step
 // of the background far above the noise. Its ridge is not a source, and a
-// target 20 px from it is still found and measured.
+// target 40 px from it is still found and measured.
 TEST(CentroidDetector, LimbIsNotASourceAndDoesNotHideTheTarget) {
   std::mt19937_64 rng(72);
   SyntheticFrameSpec spec;
   spec.width_px = 256;
   spec.height_px = 256;
   spec.psf_sigma_px = 0.7;
-  spec.step_e = 15000.0;  // ~400 DN at 40 e-/DN: space on the left, Earth on the right
+  spec.step_e = 15000.0;  // 3750 DN at 4 e-/DN: space on the left, Earth on the right
   spec.step_column_px = 120;
   const Eigen::Vector2d target(160.3, 100.6);
+  // SNR 30 on the 1000 e- background, ~10 on the Earth's 16000 e-.
   spec.sources = {{target.x(), target.y(), FluxForSnr(spec, 30.0)}};
   const auto dets = DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {});
   const Detection* d = Nearest(dets, target, 1.0);
@@ -476,6 +472,11 @@ TEST(CentroidDetector, LimbIsNotASourceAndDoesNotHideTheTarget) {
   }
 }
 
+// Issue 4: a body with a fading plume trailing it (the ~4 s after burn-out)
+// is compact enough for a PSF fit, but the fit's position is pulled towards
+// the plume by far more than its noise-only covariance says. The detection
+// is flagged (shape mismatch or extended) and its covariance covers the
+// offset from the body.
 TEST(CentroidDetector, Issue4PlumeDecayIsFlaggedWithAnHonestCovariance) {
   std::mt19937_64 rng(47);
   SyntheticFrameSpec spec;

@@ -159,8 +159,9 @@ TEST(CampaignFigures, AnInfiniteMedianRatioIsLeftOut) {
   const std::vector<ReportFigure> figures = CampaignFigures(c, ReportOptions{});
   const Plot& ratio = figures.back().plot;
   ASSERT_EQ(ratio.series.size(), 3u);  // subpixel, paper, the line at 1
-  EXPECT_EQ(ratio.series[0].y.size(), 3u);
-  EXPECT_EQ(ratio.series[1].y.size(), 2u);
+  ASSERT_EQ(ratio.series[1].y.size(), 3u);
+  EXPECT_TRUE(std::isfinite(ratio.series[1].y[1]));
+  EXPECT_TRUE(std::isnan(ratio.series[1].y[2]));  // a gap in the line, not a point at inf
 }
 
 TEST(CampaignFigures, TextValuesAndNoVariedKey) {

@@ -103,13 +103,15 @@ TEST(PropagateTo, ForwardThenBackwardReturnsToTheStart) {
   EXPECT_EQ(both[2], x1);  // the start time itself: no step at all
 }
 
-TEST(PropagateTo, HitsEveryRequestedTimeExactlyAndInAnyOrder) {
+// Requested times between the fixed steps come from the dense output, on
+// both sides of the start (backwards part-way through a step too).
+TEST(PropagateTo, DenseOutputMatchesDirectPropagationInAnyOrder) {
   const TrajectoryState burnout = BurnoutState(VacuumTruth());
   const BallisticModel model;
   const Vector6<double> x0 = StateOf(burnout);
   // Unsynchronised camera times, unsorted, one duplicated.
   const std::vector<double> times = {burnout.t_s + 100.043, burnout.t_s + 0.1, burnout.t_s + 55.5,
-                                     burnout.t_s + 0.1, burnout.t_s - 3.0};
+                                     burnout.t_s + 0.1,     burnout.t_s - 3.0, burnout.t_s - 2.37};
   const std::vector<Vector6<double>> states = PropagateToTimes(model, burnout.t_s, x0, times);
   for (size_t i = 0; i < times.size(); ++i) {
     const Vector6<double> direct = PropagateTo(model, burnout.t_s, x0, times[i]);
