@@ -149,7 +149,7 @@ VaryKey ParseVaryArgument(const std::string& argument) {
 }
 
 std::uint64_t CampaignSeed(std::uint64_t seed_base, long long run) {
-  return render::Mix64(render::Mix64(seed_base) ^ static_cast<std::uint64_t>(run)) & kSeedMask;
+  return Mix64(Mix64(seed_base) ^ static_cast<std::uint64_t>(run)) & kSeedMask;
 }
 
 long long CampaignDefinition::NumCombinations() const {
@@ -290,7 +290,7 @@ std::vector<std::string> RunsColumns(const CampaignDefinition& definition) {
        {"converged", "failure", "impact_error_km", "cep50_km", "cep90_km", "crlb_cep50_km", "inside_90", "nees",
         "position_error_m", "velocity_error_mps", "pos_err_x_m", "pos_err_y_m", "pos_err_z_m", "vel_err_x_mps",
         "vel_err_y_mps", "vel_err_z_mps", "rms_residual_px", "centroid_rms_px", "burnout_error_s",
-        "num_observations", "crlb_correlated_cep50_km", "crlb_position_sigma_m"}) {
+        "num_observations", "crlb_correlated_cep50_km", "crlb_position_sigma_m", "truth_cd_scale"}) {
     c.push_back(name);
   }
   return c;
@@ -373,6 +373,7 @@ std::string RunCampaignJob(const CampaignDefinition& definition, long long job) 
       f.push_back(std::to_string(r.num_observations));
       f.push_back(r.crlb_correlated_cep50_km > 0.0 ? Num(r.crlb_correlated_cep50_km) : std::string());
       f.push_back(r.crlb_position_sigma_m > 0.0 ? Num(r.crlb_position_sigma_m) : std::string());
+      f.push_back(Num(r.truth_cd_scale));
     }
     f.push_back(Num(run_time_s, 6));
     f.push_back(Num(estimate_time_s, 6));

@@ -143,7 +143,9 @@ estimate::Report EvaluateStoredEstimate(const DatasetInputs& in, const fs::path&
   }
   const std::vector<estimate::Observation> crlb_observations =
       estimate::SelectObservations(in.tracks, in.cameras, stored.window_begin_s, stored.window_end_s);
-  return estimate::MakeReport(truth, result, crlb_observations);
+  estimate::Report report = estimate::MakeReport(truth, result, crlb_observations);
+  report.truth_cd_scale = sim::DispersedCdScale(in.scenario.sim);
+  return report;
 }
 
 }  // namespace irtrack::apps

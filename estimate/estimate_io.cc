@@ -256,6 +256,7 @@ std::string ReportYaml(const Report& r) {
   out << YAML::Key << "window" << YAML::Value << r.window;
   out << YAML::Key << "epoch_s" << YAML::Value << r.epoch_s;
   out << YAML::Key << "burnout_error_s" << YAML::Value << r.burnout_error_s;
+  out << YAML::Key << "truth_cd_scale" << YAML::Value << r.truth_cd_scale;
   out << YAML::Key << "num_observations" << YAML::Value << r.num_observations;
   out << YAML::Key << "error_model" << YAML::Value << r.error_model;
   if (r.usable) {

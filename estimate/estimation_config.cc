@@ -49,13 +49,15 @@ sim::BallisticModel MakeDynamics(const EstimationConfig& config, const sim::Scen
     case EstimationConfig::Drag::kBallisticCoefficient:
       model.drag = sim::DragModel::FromBallisticCoefficient(config.ballistic_coefficient_kgpm2);
       break;
-    case EstimationConfig::Drag::kVehicle:
+    case EstimationConfig::Drag::kVehicle: {
+      const sim::VehicleConfig vehicle = sim::TruthVehicle(scenario);
       model.drag.enabled = true;
-      model.drag.mass_kg = scenario.vehicle.DryMass();
-      model.drag.reference_area_m2 = scenario.vehicle.reference_area_m2;
-      model.drag.cd_mach = scenario.vehicle.cd_mach;
-      model.drag.cd = scenario.vehicle.cd;
+      model.drag.mass_kg = vehicle.DryMass();
+      model.drag.reference_area_m2 = vehicle.reference_area_m2;
+      model.drag.cd_mach = vehicle.cd_mach;
+      model.drag.cd = vehicle.cd;
       break;
+    }
   }
   return model;
 }

@@ -20,9 +20,10 @@
 //     light_time: true                # model switches (default: as the scenario's
 //     aberration: true                #   line_of_sight section, i.e. the truth's)
 //
-// "vehicle" uses the scenario's vehicle (dry mass, reference area and C_D
-// table): the truth's own aerodynamics, an optimistic assumption for a real
-// target; "ballistic_coefficient" is what an observer would assume.
+// "vehicle" uses the vehicle the truth flew (dry mass, reference area and
+// C_D table, with this seed's vehicle.cd_dispersion_log_sigma draw): the
+// truth's own aerodynamics, an oracle for isolating other errors;
+// "ballistic_coefficient" is what an observer would assume.
 #pragma once
 
 #include <optional>

@@ -22,6 +22,8 @@
 #include <cstdint>
 #include <string_view>
 
+#include "core/mix64.h"
+
 namespace irtrack::render {
 
 inline constexpr std::uint32_t kPhiloxM0 = 0xD2511F53u;
@@ -65,13 +67,7 @@ enum class Stream : std::uint32_t {
   kClutter = 6,     // clutter field nodes
 };
 
-// SplitMix64 finaliser (Steele, Lea, Flood 2014): a bijective 64-bit mix.
-inline std::uint64_t Mix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+using ::irtrack::Mix64;  // core/mix64.h
 
 // FNV-1a 64-bit hash of a camera id (stable across platforms, unlike std::hash).
 inline std::uint64_t HashId(std::string_view id) {

@@ -48,6 +48,10 @@ struct VehicleConfig {
   double reference_area_m2 = 0.0;     // [m^2] S of C_D and C_La
   std::vector<double> cd_mach;        // Mach numbers of the C_D table (ascending)
   std::vector<double> cd;             // C_D at those Mach numbers (linear, clamped)
+  // Monte Carlo dispersion: the truth's C_D table is scaled by
+  // exp(N(0, sigma^2)) drawn from the scenario seed (SimulateScenario); 0:
+  // the table as given. The estimator never sees the draw.
+  double cd_dispersion_log_sigma = 0.0;
   double cl_alpha_per_rad = 0.0;      // [1/rad] lift slope during boost
   double attitude_time_constant_s = 0.0;  // [s] first-order lag tau
 

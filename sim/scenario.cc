@@ -5,6 +5,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "core/mix64.h"
 #include "core/units.h"
 
 namespace irtrack::sim {
@@ -38,6 +39,7 @@ VehicleConfig ReadVehicle(const ConfigReader& r) {
   for (size_t i = 1; i < v.cd_mach.size(); ++i) {
     if (!(v.cd_mach[i] > v.cd_mach[i - 1])) r.Fail("cd_mach", "must be strictly ascending");
   }
+  v.cd_dispersion_log_sigma = r.NumberOr("cd_dispersion_log_sigma", 0.0, 0.0, 2.0);
   v.cl_alpha_per_rad = r.Number("cl_alpha_per_rad", 0.0, 100.0);
   v.attitude_time_constant_s = r.Number("attitude_time_constant_s", 1e-3, 100.0);
   r.RejectUnknownKeys();
@@ -137,8 +139,23 @@ Scenario ParseScenario(const ConfigReader& root) {
   return s;
 }
 
+double DispersedCdScale(const Scenario& scenario) {
+  if (scenario.vehicle.cd_dispersion_log_sigma == 0.0) return 1.0;
+  // Its own stream of the seed, so the draw is independent of the
+  // renderer's (which mix the seed with a camera id and a small stream id).
+  constexpr std::uint64_t kCdStream = 0x43445F6469737031ull;  // "CD_disp1"
+  return std::exp(scenario.vehicle.cd_dispersion_log_sigma * NormalFromSeed(scenario.seed, kCdStream));
+}
+
+VehicleConfig TruthVehicle(const Scenario& scenario) {
+  VehicleConfig vehicle = scenario.vehicle;
+  const double scale = DispersedCdScale(scenario);
+  for (double& cd : vehicle.cd) cd *= scale;
+  return vehicle;
+}
+
 TruthTrajectory SimulateScenario(const Scenario& scenario) {
-  return SimulateFlight(scenario.vehicle, scenario.pitch_program, scenario.launch, scenario.flight);
+  return SimulateFlight(TruthVehicle(scenario), scenario.pitch_program, scenario.launch, scenario.flight);
 }
 
 std::vector<SatelliteCamera> BuildCameras(const Scenario& scenario, const TruthTrajectory& truth) {

@@ -86,7 +86,15 @@ Scenario ParseScenario(const ConfigReader& root);
 // number of frames, from first_frame_s to impact, depend on it).
 std::vector<SatelliteCamera> BuildCameras(const Scenario& scenario, const TruthTrajectory& truth);
 
-// Flies the scenario's vehicle.
+// The factor on the truth's C_D table this scenario's seed draws
+// (vehicle.cd_dispersion_log_sigma; 1 without a dispersion).
+double DispersedCdScale(const Scenario& scenario);
+
+// The vehicle the truth flies: the scenario's, its C_D table scaled by
+// DispersedCdScale.
+VehicleConfig TruthVehicle(const Scenario& scenario);
+
+// Flies TruthVehicle(scenario).
 TruthTrajectory SimulateScenario(const Scenario& scenario);
 
 // Apparent image position of the truth in one camera at frame k.

@@ -51,10 +51,11 @@ std::string TrajectoryCsv(const TruthTrajectory& truth, double rate_hz) {
   return csv.text();
 }
 
-std::string EventsYaml(const TruthTrajectory& truth) {
+std::string EventsYaml(const TruthTrajectory& truth, double cd_scale) {
   YAML::Emitter out;
   out.SetDoublePrecision(12);
   out << YAML::BeginMap << YAML::Key << "schema_version" << YAML::Value << 1;
+  out << YAML::Key << "cd_scale" << YAML::Value << cd_scale;
   out << YAML::Key << "events" << YAML::Value << YAML::BeginMap;
   for (const FlightEvent& e : truth.events()) {
     const Geodetic g = GeodeticFromEcef(e.state.position_ecef);
@@ -180,7 +181,7 @@ void WriteSimulation(const fs::path& dir, const Scenario& scenario, const TruthT
                      const std::vector<YAML::Node>& camera_extra) {
   fs::create_directories(dir / "truth");
   WriteFileAtomically(dir / "truth" / "trajectory.csv", TrajectoryCsv(truth, 10.0));
-  WriteFileAtomically(dir / "truth" / "events.yaml", EventsYaml(truth));
+  WriteFileAtomically(dir / "truth" / "events.yaml", EventsYaml(truth, DispersedCdScale(scenario)));
   WriteFileAtomically(dir / "cameras.yaml", CamerasYaml(cameras, camera_extra));
   WriteFileAtomically(dir / "scenario.yaml", scenario.resolved_yaml);
   for (const SatelliteCamera& camera : cameras) {
@@ -204,6 +205,10 @@ std::string SimulationSummary(const Scenario& scenario, const TruthTrajectory& t
     if (e.name == "apogee") apogee_km = EllipsoidHeight(e.state.position_ecef) / 1e3;
   }
   out << "scenario " << scenario.name << " (" << scenario.file << ")\n";
+  if (scenario.vehicle.cd_dispersion_log_sigma > 0.0) {
+    out << "  C_D dispersion   x" << Fixed(DispersedCdScale(scenario), 4) << " (this seed's draw, log sigma "
+        << Fixed(scenario.vehicle.cd_dispersion_log_sigma, 2) << ")\n";
+  }
   out << "  ground range     " << Fixed(range_km, 1) << " km\n";
   out << "  apogee           " << Fixed(apogee_km, 1) << " km\n";
   out << "  burn-out         t = " << Fixed(burnout.state.t_s, 2) << " s, h = "

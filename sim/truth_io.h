@@ -24,7 +24,9 @@ namespace irtrack::sim {
 
 // trajectory.csv text, sampled every 1/rate_hz from launch to impact (and the impact itself).
 std::string TrajectoryCsv(const TruthTrajectory& truth, double rate_hz);
-std::string EventsYaml(const TruthTrajectory& truth);
+// events.yaml text: the truth's C_D dispersion factor (cd_scale, 1 without
+// one) and the flight events with their time and state.
+std::string EventsYaml(const TruthTrajectory& truth, double cd_scale = 1.0);
 // `camera_extra`, when not empty, holds one YAML map per camera whose keys
 // are appended to that camera's entry after the keys above (the renderer's
 // `sensor` block); the keys above are never changed by it.

@@ -24,6 +24,11 @@ vehicle:
   reference_area_m2: 1.33    # 1.3 m diameter
   cd_mach: [0.0, 0.8, 1.0, 1.2, 2.0, 3.0, 5.0, 10.0]
   cd:      [0.25, 0.27, 0.45, 0.45, 0.35, 0.30, 0.25, 0.22]
+  # Nobody knows a real target's C_D to better than a few tens of percent:
+  # each seed's truth flies this table times exp(N(0, 0.3^2)), the same
+  # spread as the estimator's prior on ln(beta) (estimate: below), so a
+  # Monte Carlo samples the drag error the impact ellipse claims to cover.
+  cd_dispersion_log_sigma: 0.3
   cl_alpha_per_rad: 2.5
   attitude_time_constant_s: 0.5
 

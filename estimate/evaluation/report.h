@@ -49,6 +49,9 @@ struct Report {
   double crlb_position_sigma_m = 0.0;    // sqrt(trace) of the position block
   double crlb_velocity_sigma_mps = 0.0;
   double estimate_time_s = 0.0;
+  // The truth's C_D factor of this seed (vehicle.cd_dispersion_log_sigma;
+  // 1 without a dispersion): set by the caller, which has the scenario.
+  double truth_cd_scale = 1.0;
 };
 
 // `crlb_observations`: the observations whose Fisher information bounds the

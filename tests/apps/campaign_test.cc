@@ -148,7 +148,8 @@ std::string PartialLine(const CampaignDefinition& d, long long c, long long r, c
     f[f.size() - rest + 4] = inside ? "1" : "0";   // inside_90
     f[f.size() - rest + 5] = num(nees);            // nees
     f[f.size() - rest + 6] = num(10 * err_km);     // position_error_m
-    f[f.size() - 3] = num(5 * crlb);               // crlb_position_sigma_m
+    f[f.size() - 4] = num(5 * crlb);               // crlb_position_sigma_m
+    f[f.size() - 3] = "1";                         // truth_cd_scale
   }
   f[f.size() - 2] = "12.5";
   std::string line;

@@ -141,10 +141,10 @@ TEST(BallisticDerivative, JetValuesEqualDoubleValues) {
   using Jet = ceres::Jet<double, 6>;
   BallisticModel model;
   model.drag.enabled = true;
-  model.drag.mass_kg = PaperScenario().vehicle.DryMass();
-  model.drag.reference_area_m2 = PaperScenario().vehicle.reference_area_m2;
-  model.drag.cd_mach = PaperScenario().vehicle.cd_mach;
-  model.drag.cd = PaperScenario().vehicle.cd;
+  model.drag.mass_kg = TruthVehicle(PaperScenario()).DryMass();
+  model.drag.reference_area_m2 = TruthVehicle(PaperScenario()).reference_area_m2;
+  model.drag.cd_mach = TruthVehicle(PaperScenario()).cd_mach;
+  model.drag.cd = TruthVehicle(PaperScenario()).cd;
   double max_rel = 0.0;
   for (const double t : {80.0, 300.0, 590.0, 610.0}) {
     const Vector6<double> x = StateOf(PaperTruth().StateAt(t));
@@ -224,7 +224,7 @@ TEST(PropagateTo, DragMatchesTheTruthFlownWithTheSameTableMassAndArea) {
   // from its burn-out state (59.6 km, in the atmosphere) to impact.
   const TruthTrajectory& truth = PaperTruth();
   const TrajectoryState burnout = BurnoutState(truth);
-  const VehicleConfig& v = PaperScenario().vehicle;
+  const VehicleConfig v = TruthVehicle(PaperScenario());
   BallisticModel model;
   model.drag.enabled = true;
   model.drag.mass_kg = v.DryMass();

@@ -8,6 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -217,6 +218,52 @@ TEST(ApparentTrackPoint, ACameraPointedAwayNeverSeesTheTarget) {
     EXPECT_FALSE(p.in_fov);
     EXPECT_FALSE(p.visible);
   }
+}
+
+// vehicle.cd_dispersion_log_sigma: the truth's C_D is scaled by a lognormal
+// draw of the seed, the same draw every time for one seed, with the
+// configured spread over seeds; the parsed vehicle (what an estimator with
+// drag_model: vehicle reads) keeps the nominal table.
+TEST(DispersedCdScale, IsOneWithoutADispersionAndLognormalOverSeedsWithOne) {
+  Scenario s = PaperScenario();
+  s.vehicle.cd_dispersion_log_sigma = 0.0;
+  EXPECT_EQ(DispersedCdScale(s), 1.0);
+  EXPECT_EQ(TruthVehicle(s).cd, s.vehicle.cd);
+  s.vehicle.cd_dispersion_log_sigma = 0.3;
+  const double first = DispersedCdScale(s);
+  EXPECT_EQ(DispersedCdScale(s), first);
+  double sum = 0.0, sum2 = 0.0;
+  const int n = 4000;
+  for (int k = 0; k < n; ++k) {
+    s.seed = 1000 + k;
+    const double x = std::log(DispersedCdScale(s));
+    sum += x;
+    sum2 += x * x;
+  }
+  const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+  PrintFigure("log C_D scale over 4000 seeds: mean", mean, "");
+  PrintFigure("log C_D scale over 4000 seeds: sd", sd, "");
+  EXPECT_NEAR(mean, 0.0, 4.0 * 0.3 / std::sqrt(n));
+  EXPECT_NEAR(sd, 0.3, 4.0 * 0.3 / std::sqrt(2.0 * n));
+}
+
+TEST(DispersedCdScale, ChangesTheTruthsDescentButNotTheParsedVehicle) {
+  const Scenario dispersed = ParseScenario(ConfigReader::FromString(PaperText(), "paper.yaml"));
+  ASSERT_EQ(dispersed.vehicle.cd_dispersion_log_sigma, 0.3);
+  const Scenario nominal = ParseScenario(ConfigReader::FromString(
+      Edited("cd_dispersion_log_sigma: 0.3", "cd_dispersion_log_sigma: 0.0"), "edited.yaml"));
+  EXPECT_EQ(dispersed.vehicle.cd, nominal.vehicle.cd);
+  const double scale = DispersedCdScale(dispersed);
+  ASSERT_GT(std::abs(std::log(scale)), 0.01) << "this seed draws almost no dispersion: pick another";
+  const TruthTrajectory a = SimulateScenario(nominal), b = SimulateScenario(dispersed);
+  // More drag, a shorter flight (and the other way round).
+  if (scale > 1.0) {
+    EXPECT_LT(b.ImpactTime(), a.ImpactTime());
+  } else {
+    EXPECT_GT(b.ImpactTime(), a.ImpactTime());
+  }
+  EXPECT_THAT(ParseError(Edited("cd_dispersion_log_sigma: 0.3", "cd_dispersion_log_sigma: -0.1")),
+              HasSubstr("cd_dispersion_log_sigma"));
 }
 
 }  // namespace

@@ -24,7 +24,7 @@ const std::vector<SatelliteCamera>& PaperCameras() {
 
 TruthTrajectory FlyPaperVehicle(const FlightOptions& options) {
   const Scenario& s = PaperScenario();
-  return SimulateFlight(s.vehicle, s.pitch_program, s.launch, options);
+  return SimulateFlight(TruthVehicle(s), s.pitch_program, s.launch, options);
 }
 
 }  // namespace irtrack::sim::testing
