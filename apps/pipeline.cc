@@ -17,6 +17,7 @@
 #include "core/units.h"
 #include "detect/centroid_detector.h"
 #include "detect/dataset_io.h"
+#include "detect/limb_mask.h"
 #include "detect/tracker.h"
 #include "estimate/estimate_io.h"
 #include "render/frame_renderer.h"
@@ -52,6 +53,16 @@ detect::CameraDescription DescribeCamera(const render::FrameRenderer& renderer, 
   entry["frame_rate_hz"] = camera.frame_rate_hz;
   entry["first_frame_s"] = camera.first_frame_s;
   entry["num_frames"] = camera.num_frames;
+  // The pose and intrinsics, as cameras.yaml has them: where the limb is.
+  entry["position_ecef_m"] = std::vector<double>{camera.position_ecef.x(), camera.position_ecef.y(), camera.position_ecef.z()};
+  for (int i = 0; i < 3; ++i) {
+    entry["cam_from_ecef"].push_back(
+        std::vector<double>{camera.cam_from_ecef(i, 0), camera.cam_from_ecef(i, 1), camera.cam_from_ecef(i, 2)});
+  }
+  entry["fx_px"] = camera.intrinsics[0];
+  entry["fy_px"] = camera.intrinsics[1];
+  entry["cx_px"] = camera.intrinsics[2];
+  entry["cy_px"] = camera.intrinsics[3];
   entry["sensor"] = renderer.SensorYaml(index);
   return detect::ParseCameraDescription(ConfigReader(entry, "cameras[" + std::to_string(index) + "]", "(in-process)"));
 }
@@ -76,6 +87,10 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
 
   std::vector<detect::CameraDescription> descriptions;
   for (size_t c = 0; c < run.cameras.size(); ++c) descriptions.push_back(DescribeCamera(renderer, c));
+  std::vector<cv::Mat1b> limb_masks;
+  for (const detect::CameraDescription& d : descriptions) {
+    limb_masks.push_back(detect::LimbExclusionMask(d, detect_options.limb_exclusion_px));
+  }
   // Work items: (camera, frame), all cameras interleaved by time so that a
   // run's progress is even across cameras.
   std::vector<std::pair<size_t, long long>> work;
@@ -114,8 +129,8 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
         const long long t0 = ThreadCpuNs();
         renderer.RenderInto(c, k, &pixels);
         const long long t1 = ThreadCpuNs();
-        const detect::FrameInfo info =
-            detect::MakeFrameInfo(descriptions[c], k, run.cameras[c].FrameTime(k));
+        detect::FrameInfo info = detect::MakeFrameInfo(descriptions[c], k, run.cameras[c].FrameTime(k));
+        info.exclusion_mask = &limb_masks[c];
         per_frame[c][static_cast<size_t>(k)] = detector.Detect(pixels, info);
         const long long t2 = ThreadCpuNs();
         render_ns += t1 - t0;

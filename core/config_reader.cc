@@ -187,6 +187,22 @@ std::vector<double> ConfigReader::Numbers(const std::string& key, int size, doub
   return out;
 }
 
+Eigen::Matrix3d ConfigReader::RotationMatrix(const std::string& key) const {
+  const YAML::Node rows = Required(key);
+  const std::string expected = "must be three rows of three numbers";
+  if (!rows.IsSequence() || rows.size() != 3) FailAt(rows, key, expected);
+  Eigen::Matrix3d m;
+  for (size_t i = 0; i < 3; ++i) {
+    if (!rows[i].IsSequence() || rows[i].size() != 3) FailAt(rows, key, expected);
+    for (size_t j = 0; j < 3; ++j) {
+      m(i, j) = ToNumber(rows[i][j], key + "[" + std::to_string(i) + "][" + std::to_string(j) + "]", -1.0 - 1e-9,
+                         1.0 + 1e-9);
+    }
+  }
+  if (!(m * m.transpose()).isIdentity(1e-9)) FailAt(rows, key, "must be a rotation matrix (orthonormal rows)");
+  return m;
+}
+
 ConfigReader ConfigReader::Map(const std::string& key) const {
   const YAML::Node value = Required(key);
   if (!value.IsMap()) FailAt(value, key, "must be a map of keys");

@@ -11,6 +11,7 @@ irtrack_add_library(NAME irtrack_detect
     cramer_rao.cc
     dataset_io.cc
     frame_io.cc
+    limb_mask.cc
     psf_fit.cc
     scoring.cc
     tracker.cc

@@ -687,6 +687,7 @@ void DetectOptions::Validate() const {
   CheckRange("sharp_reject_sigma", sharp_reject_sigma, 0.0, 1e6);
   CheckRange("max_sources_per_frame", max_sources_per_frame, 1, 100000);
   CheckRange("max_component_extent_px", max_component_extent_px, 4, 100000);
+  CheckRange("limb_exclusion_px", limb_exclusion_px, 0, 100000);
   CheckRange("curvature_box_bins", curvature_box_bins, 0, 64);
   CheckRange("shape_chi2_sigma", shape_chi2_sigma, 0.0, 1e6);
 }
@@ -964,6 +965,7 @@ void CentroidDetector::FindPeaks() {
               }
             }
           }
+          if (is_max && exclusion_ != nullptr && (*exclusion_)(band_top + ry, rx)) is_max = false;
           if (is_max) {
             Peak p;
             p.x = rx;
@@ -1327,7 +1329,17 @@ std::vector<Detection> CentroidDetector::Detect(const cv::Mat1w& frame, const Fr
   EstimateBackgroundFromBins(frame, bin_means_, options_.background.bin_px, options_.background,
                              &mesh_);
   MatchedFilterAndThreshold(frame, info.psf_sigma_px);
+  exclusion_ = nullptr;
+  if (info.exclusion_mask != nullptr && !info.exclusion_mask->empty()) {
+    if (info.exclusion_mask->size() != frame.size()) {
+      throw InputError("camera " + info.camera_id + ": the exclusion mask is " +
+                       std::to_string(info.exclusion_mask->cols) + "x" + std::to_string(info.exclusion_mask->rows) +
+                       ", the frame " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows));
+    }
+    exclusion_ = info.exclusion_mask;
+  }
   FindPeaks();
+  exclusion_ = nullptr;
   last_source_count_ = static_cast<int>(peaks_.size());
   std::vector<Detection> detections;
   detections.reserve(peaks_.size());

@@ -81,6 +81,9 @@ struct FrameInfo {
   double psf_sigma_px = 0.0;     // [px] Gaussian PSF sigma, > 0
   double gain_e_per_dn = 0.0;    // [e-/DN]; 0 = unknown, counts taken as electrons
   double saturation_dn = 65535;  // [DN] a pixel at or above this is saturated
+  // Pixels (non-zero) where no source is reported, e.g. the camera's
+  // LimbExclusionMask; null or empty: none. Same size as the frame.
+  const cv::Mat1b* exclusion_mask = nullptr;
 };
 
 struct DetectOptions {
@@ -133,6 +136,10 @@ struct DetectOptions {
   // its ridge of maxima neither costs a fit per pixel nor crowds the target
   // out of max_sources_per_frame. A boost plume's component is ~10 px.
   int max_component_extent_px = 64;
+  // [px] half-width of the band along the Earth's limb where no source is
+  // reported, for cameras whose pose is known (detect/limb_mask.h; applied
+  // by the callers that build FrameInfo::exclusion_mask; 0: none).
+  int limb_exclusion_px = 32;
   // Half-width [bins] of the boxes that measure the background's curvature
   // (second derivatives), removed from the annulus mean so clutter peaks
   // and ridges do not become detections; 0 turns the correction off.
@@ -216,6 +223,7 @@ class CentroidDetector {
   std::vector<const Peak*> neighbours_;
   PsfWindow window_;
   int last_source_count_ = 0;
+  const cv::Mat1b* exclusion_ = nullptr;  // of the frame being detected
   double annulus_px_ = 1.0;  // pixels in the full annulus
   double neighbour_ratio_ = 0.0;
   double neighbour_ratio_sigma_px_ = -1.0;

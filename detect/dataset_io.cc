@@ -19,6 +19,7 @@
 #include "core/csv.h"
 #include "core/error.h"
 #include "core/output_dir.h"
+#include "detect/limb_mask.h"
 
 namespace irtrack::detect {
 
@@ -197,6 +198,16 @@ CameraDescription ParseCameraDescription(const ConfigReader& c) {
   cam.frame_rate_hz = c.Number("frame_rate_hz", 1e-6, kMaxFrameRateHz);
   cam.first_frame_s = c.Number("first_frame_s", -kMaxTimeS, kMaxTimeS);
   cam.num_frames = c.IntegerOr("num_frames", 0, 0, std::numeric_limits<int>::max());
+  if (c.Has("position_ecef_m") || c.Has("cam_from_ecef")) {
+    const std::vector<double> p = c.Numbers("position_ecef_m", 3, -1e12, 1e12);
+    cam.position_ecef_m = Eigen::Vector3d(p[0], p[1], p[2]);
+    cam.cam_from_ecef = c.RotationMatrix("cam_from_ecef");
+    cam.fx_px = c.Number("fx_px", 1e-3, 1e9);
+    cam.fy_px = c.Number("fy_px", 1e-3, 1e9);
+    cam.cx_px = c.Number("cx_px", -1e6, 1e6);
+    cam.cy_px = c.Number("cy_px", -1e6, 1e6);
+    cam.has_pose = true;
+  }
   if (const auto sensor = c.OptionalMap("sensor")) {
     cam.has_sensor = true;
     cam.psf_sigma_px = sensor->Number("psf_sigma_px", 1e-3, 100.0);
@@ -257,6 +268,7 @@ std::vector<FrameDetections> DetectFrames(const std::vector<FrameFile>& files,
   std::exception_ptr error;
   std::mutex error_mutex;
   Progress progress("detect " + camera.id, static_cast<long long>(n), !options.quiet);
+  const cv::Mat1b limb = LimbExclusionMask(camera, options.detect.limb_exclusion_px);
   auto worker = [&]() {
     try {
       CentroidDetector detector(options.detect);
@@ -269,7 +281,8 @@ std::vector<FrameDetections> DetectFrames(const std::vector<FrameFile>& files,
                            " is " + std::to_string(camera.width_px) + "x" +
                            std::to_string(camera.height_px));
         }
-        const FrameInfo info = MakeFrameInfo(camera, file.index, frame.t_s);
+        FrameInfo info = MakeFrameInfo(camera, file.index, frame.t_s);
+        info.exclusion_mask = &limb;
         results[i].frame_index = file.index;
         results[i].t_s = info.t_s;
         results[i].detections = detector.Detect(frame.image, info);

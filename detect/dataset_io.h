@@ -4,8 +4,9 @@
 // Input (the renderer's dataset, issue 3): DATASET_DIR/cameras.yaml and per
 // camera DATASET_DIR/<id>/frames/<frame>.png|.fits. From cameras.yaml the
 // detector reads only the static description it needs (id, image size,
-// frame timing and the optional sensor block); everything else (pose,
-// intrinsics, truth) is ignored: the detector never sees the truth.
+// frame timing, the optional sensor block, and the optional pose and
+// intrinsics, which say where the Earth's limb is: LimbExclusionMask);
+// everything else is ignored: the detector never sees the truth.
 // A frame's time is first_frame_s + frame / frame_rate_hz (computed, never
 // accumulated) unless its FITS header has T_S.
 // Output per camera, each written atomically:
@@ -17,6 +18,7 @@
 // and does not depend on the thread count.
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -44,6 +46,13 @@ struct CameraDescription {
   double read_noise_e = 0.0;    // [e-]; 0 = unknown (the detector measures noise)
   double saturation_dn = 65535; // [DN] a pixel at or above is saturated
   bool has_sensor = false;      // the renderer's sensor block was present
+  // The camera's pose and pinhole intrinsics (cameras.yaml position_ecef_m,
+  // cam_from_ecef, fx_px, fy_px, cx_px, cy_px), when all are given: a
+  // static description, used only to find the Earth's limb.
+  bool has_pose = false;
+  Eigen::Vector3d position_ecef_m = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d cam_from_ecef = Eigen::Matrix3d::Identity();
+  double fx_px = 0.0, fy_px = 0.0, cx_px = 0.0, cy_px = 0.0;
 
   // first_frame_s + frame / frame_rate_hz.
   double FrameTime(long long frame) const {

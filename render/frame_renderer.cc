@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/wgs84.h"
 #include "render/noise.h"
 #include "sim/earth.h"
 #include "sim/line_of_sight.h"
@@ -15,20 +16,6 @@ namespace {
 
 // FWHM of a Gaussian in units of its sigma, 2 sqrt(2 ln 2).
 constexpr double kFwhmPerSigma = 2.3548200450309493;
-
-// Whether the ray origin + t dir (t > 0) hits the WGS84 ellipsoid.
-bool RayHitsEllipsoid(const Eigen::Vector3d& origin_ecef, const Eigen::Vector3d& direction_ecef) {
-  const Eigen::Vector3d scale(1.0 / sim::kWgs84A, 1.0 / sim::kWgs84A, 1.0 / sim::kWgs84B);
-  const Eigen::Vector3d o = origin_ecef.cwiseProduct(scale);
-  const Eigen::Vector3d d = direction_ecef.cwiseProduct(scale);
-  const double a = d.squaredNorm();
-  const double b = 2.0 * o.dot(d);
-  const double c = o.squaredNorm() - 1.0;
-  const double discriminant = b * b - 4.0 * a * c;
-  if (discriminant < 0.0) return false;
-  // The far root is positive whenever the near one is (origin outside).
-  return -b - std::sqrt(discriminant) > 0.0;
-}
 
 SensorChain ChainOf(const RenderConfig& config) {
   SensorChain chain;
@@ -74,7 +61,7 @@ FrameRenderer::FrameRenderer(const RenderConfig& config, const sim::Scenario& sc
     // convex cone, so if the four corners hit, every pixel does; otherwise
     // each row's Earth pixels are one run, found by testing every pixel.
     auto hits = [&](int x, int y) {
-      return RayHitsEllipsoid(camera.position_ecef,
+      return RayHitsWgs84Ellipsoid(camera.position_ecef,
                               camera.DirectionFromPixel(Eigen::Vector2d(x, y)));
     };
     state.earth_begin.assign(height, 0);
@@ -209,7 +196,7 @@ TargetStamp FrameRenderer::ExpectedTarget(size_t camera_index, long long frame_i
 
 double FrameRenderer::SkyElectrons(size_t camera_index, double u_px, double v_px, double t_s) const {
   const CameraState& state = State(camera_index);
-  if (!RayHitsEllipsoid(state.camera.position_ecef,
+  if (!RayHitsWgs84Ellipsoid(state.camera.position_ecef,
                         state.camera.DirectionFromPixel(Eigen::Vector2d(u_px, v_px)))) {
     return 0.0;
   }

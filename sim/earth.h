@@ -10,12 +10,14 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "core/wgs84.h"
+
 namespace irtrack::sim {
 
-// WGS84 defining constants (NIMA TR8350.2).
-inline constexpr double kWgs84A = 6378137.0;                 // [m] equatorial radius
-inline constexpr double kWgs84F = 1.0 / 298.257223563;      // flattening
-inline constexpr double kWgs84B = kWgs84A * (1.0 - kWgs84F);  // [m] polar radius
+// WGS84 defining constants (NIMA TR8350.2; core/wgs84.h).
+using ::irtrack::kWgs84A;
+using ::irtrack::kWgs84B;
+using ::irtrack::kWgs84F;
 inline constexpr double kWgs84Gm = 3.986004418e14;           // [m^3/s^2] incl. atmosphere
 inline constexpr double kEarthRotationRate = 7.292115e-5;    // [rad/s]
 

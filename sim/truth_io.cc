@@ -141,19 +141,7 @@ std::vector<SatelliteCamera> ReadCamerasYaml(const fs::path& path) {
     c.id = r.String("id");
     const std::vector<double> p = r.Numbers("position_ecef_m", 3, -1e10, 1e10);
     c.position_ecef = Eigen::Vector3d(p[0], p[1], p[2]);
-    const YAML::Node rows = r.node()["cam_from_ecef"];
-    if (!rows || !rows.IsSequence() || rows.size() != 3) {
-      r.Fail("cam_from_ecef", "must be three rows of three numbers");
-    }
-    for (int i = 0; i < 3; ++i) {
-      if (!rows[i].IsSequence() || rows[i].size() != 3) {
-        r.Fail("cam_from_ecef", "must be three rows of three numbers");
-      }
-      for (int j = 0; j < 3; ++j) c.cam_from_ecef(i, j) = rows[i][j].as<double>();
-    }
-    if (!(c.cam_from_ecef * c.cam_from_ecef.transpose()).isIdentity(1e-9)) {
-      r.Fail("cam_from_ecef", "must be a rotation matrix (orthonormal rows)");
-    }
+    c.cam_from_ecef = r.RotationMatrix("cam_from_ecef");
     c.intrinsics = {r.Number("fx_px", 1e-3, 1e9), r.Number("fy_px", 1e-3, 1e9),
                     r.Number("cx_px", -1e6, 1e6), r.Number("cy_px", -1e6, 1e6)};
     c.width_px = static_cast<int>(r.Integer("width_px", 1, 1 << 20));

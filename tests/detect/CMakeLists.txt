@@ -14,6 +14,7 @@ irtrack_add_test(NAME detect/background_test
 irtrack_add_test(NAME detect/tracker_test SRCS tracker_test.cc DEPS irtrack_detect)
 irtrack_add_test(NAME detect/burnout_test SRCS burnout_test.cc DEPS irtrack_detect)
 irtrack_add_test(NAME detect/frame_io_test SRCS frame_io_test.cc DEPS irtrack_detect)
+irtrack_add_test(NAME detect/limb_mask_test SRCS limb_mask_test.cc DEPS irtrack_detect)
 irtrack_add_test(NAME detect/dataset_io_test
   SRCS dataset_io_test.cc DEPS irtrack_detect irtrack_detect_testing)
 irtrack_add_test(NAME detect/scoring_test

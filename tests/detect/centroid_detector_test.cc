@@ -215,6 +215,32 @@ TEST(CentroidDetector, EmptyFrameGivesNoDetection) {
   EXPECT_TRUE(DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {}).empty());
 }
 
+// FrameInfo::exclusion_mask (the limb band): a bright source inside it is
+// not reported, the same source outside it is; a mask of the wrong size is
+// an input error, not a read out of bounds.
+TEST(CentroidDetector, NoSourceIsReportedInsideTheExclusionMask) {
+  std::mt19937_64 rng(11);
+  SyntheticFrameSpec spec;
+  spec.width_px = 256;
+  spec.height_px = 192;
+  spec.sources = {{100.3, 80.6, FluxForSnr(spec, 30.0)}};
+  const cv::Mat1w frame = RenderSyntheticFrame(spec, rng);
+  FrameInfo info = InfoFor(spec);
+  CentroidDetector detector(DetectOptions{});
+  ASSERT_EQ(detector.Detect(frame, info).size(), 1u);
+  cv::Mat1b mask(spec.height_px, spec.width_px, static_cast<unsigned char>(0));
+  info.exclusion_mask = &mask;
+  EXPECT_EQ(detector.Detect(frame, info).size(), 1u) << "an empty band excludes nothing";
+  mask(cv::Rect(90, 70, 20, 20)).setTo(255);
+  EXPECT_TRUE(detector.Detect(frame, info).empty());
+  mask.setTo(0);
+  mask(cv::Rect(150, 70, 20, 20)).setTo(255);
+  EXPECT_EQ(detector.Detect(frame, info).size(), 1u);
+  const cv::Mat1b wrong(10, 10, static_cast<unsigned char>(0));
+  info.exclusion_mask = &wrong;
+  EXPECT_THROW(detector.Detect(frame, info), InputError);
+}
+
 // Smooth clutter much larger than the noise does not make detections: the
 // zero-sum filter cancels the local background. 10 % clutter on a 300 px
 // scale, 13 times the pixel noise.
