@@ -36,7 +36,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr int kCampaignVersion = 1;
+constexpr int kCampaignVersion = 2;  // 2: runs.csv appends truth_cd_scale
 constexpr std::uint64_t kSeedMask = (std::uint64_t{1} << 62) - 1;  // scenario.seed's range
 
 std::string Trim(const std::string& s) {
@@ -349,9 +349,12 @@ std::string RunCampaignJob(const CampaignDefinition& definition, long long job) 
     if (!row_failure.empty()) {
       f.push_back("0");
       f.push_back(CsvSafe(row_failure));
-      // Every column after "failure" is empty.
+      // Every column after "failure" is empty but the last, truth_cd_scale,
+      // which the scenario gives without a run (so failures can be checked
+      // against the drag draw).
       const size_t before = 4 + definition.vary.size() + 2;
-      for (size_t i = before; i < RunsColumns(definition).size(); ++i) f.push_back("");
+      for (size_t i = before; i + 1 < RunsColumns(definition).size(); ++i) f.push_back("");
+      f.push_back(scenario ? Num(sim::DispersedCdScale(scenario->sim)) : std::string());
     } else {
       const estimate::Report& r = *report;
       estimate_time_s = result->run_time_s;

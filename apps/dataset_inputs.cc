@@ -143,9 +143,7 @@ estimate::Report EvaluateStoredEstimate(const DatasetInputs& in, const fs::path&
   }
   const std::vector<estimate::Observation> crlb_observations =
       estimate::SelectObservations(in.tracks, in.cameras, stored.window_begin_s, stored.window_end_s);
-  estimate::Report report = estimate::MakeReport(truth, result, crlb_observations);
-  report.truth_cd_scale = sim::DispersedCdScale(in.scenario.sim);
-  return report;
+  return estimate::MakeReport(truth, result, crlb_observations);
 }
 
 }  // namespace irtrack::apps

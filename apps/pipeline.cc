@@ -207,7 +207,6 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
     const std::vector<estimate::Observation> crlb_observations =
         estimate::SelectObservations(all_tracks, run.cameras, r.window_begin_s, r.window_end_s);
     run.reports.push_back(estimate::MakeReport(run.truth, r, crlb_observations));
-    run.reports.back().truth_cd_scale = sim::DispersedCdScale(scenario.sim);
   }
   run.times.evaluate_s = Seconds(t_eval);
   run.times.total_s = Seconds(t_start);

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "core/config_reader.h"
 
+#include <Eigen/LU>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -199,7 +201,9 @@ Eigen::Matrix3d ConfigReader::RotationMatrix(const std::string& key) const {
                          1.0 + 1e-9);
     }
   }
-  if (!(m * m.transpose()).isIdentity(1e-9)) FailAt(rows, key, "must be a rotation matrix (orthonormal rows)");
+  if (!(m * m.transpose()).isIdentity(1e-9) || !(m.determinant() > 0.0)) {
+    FailAt(rows, key, "must be a rotation matrix (orthonormal rows, determinant +1)");
+  }
   return m;
 }
 

@@ -56,7 +56,7 @@ class ConfigReader {
   // A list of exactly `size` numbers (size < 0: any non-empty length), each in [min, max].
   std::vector<double> Numbers(const std::string& key, int size, double min, double max) const;
   // Three rows of three numbers forming a rotation matrix (orthonormal rows
-  // to 1e-9), e.g. cameras.yaml's cam_from_ecef.
+  // to 1e-9, determinant +1), e.g. cameras.yaml's cam_from_ecef.
   Eigen::Matrix3d RotationMatrix(const std::string& key) const;
 
   // Nested map; required.

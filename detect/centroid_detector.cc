@@ -965,7 +965,6 @@ void CentroidDetector::FindPeaks() {
               }
             }
           }
-          if (is_max && exclusion_ != nullptr && (*exclusion_)(band_top + ry, rx)) is_max = false;
           if (is_max) {
             Peak p;
             p.x = rx;
@@ -1323,23 +1322,23 @@ std::vector<Detection> CentroidDetector::Detect(const cv::Mat1w& frame, const Fr
     throw InputError("camera " + info.camera_id + ": psf_sigma_px = " +
                      FormatNumber(info.psf_sigma_px) + " must be positive");
   }
+  const bool exclude = info.exclusion_mask != nullptr && !info.exclusion_mask->empty();
+  if (exclude && info.exclusion_mask->size() != frame.size()) {
+    throw InputError("camera " + info.camera_id + ": the exclusion mask is " +
+                     std::to_string(info.exclusion_mask->cols) + "x" + std::to_string(info.exclusion_mask->rows) +
+                     ", the frame " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows));
+  }
   // The bins serve both the noise mesh and the matched filter's local
   // background (one pass over the frame).
   BinMeans(frame, options_.background.bin_px, &bin_means_, &bin_scratch_);
   EstimateBackgroundFromBins(frame, bin_means_, options_.background.bin_px, options_.background,
                              &mesh_);
   MatchedFilterAndThreshold(frame, info.psf_sigma_px);
-  exclusion_ = nullptr;
-  if (info.exclusion_mask != nullptr && !info.exclusion_mask->empty()) {
-    if (info.exclusion_mask->size() != frame.size()) {
-      throw InputError("camera " + info.camera_id + ": the exclusion mask is " +
-                       std::to_string(info.exclusion_mask->cols) + "x" + std::to_string(info.exclusion_mask->rows) +
-                       ", the frame " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows));
-    }
-    exclusion_ = info.exclusion_mask;
-  }
+  // The excluded pixels leave the threshold mask before the components are
+  // labelled: no peak there, and no component that a source next to the
+  // band would share with the band's ridge.
+  if (exclude) mask_.setTo(0, *info.exclusion_mask);
   FindPeaks();
-  exclusion_ = nullptr;
   last_source_count_ = static_cast<int>(peaks_.size());
   std::vector<Detection> detections;
   detections.reserve(peaks_.size());

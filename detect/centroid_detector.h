@@ -223,7 +223,6 @@ class CentroidDetector {
   std::vector<const Peak*> neighbours_;
   PsfWindow window_;
   int last_source_count_ = 0;
-  const cv::Mat1b* exclusion_ = nullptr;  // of the frame being detected
   double annulus_px_ = 1.0;  // pixels in the full annulus
   double neighbour_ratio_ = 0.0;
   double neighbour_ratio_sigma_px_ = -1.0;

@@ -198,8 +198,9 @@ CameraDescription ParseCameraDescription(const ConfigReader& c) {
   cam.frame_rate_hz = c.Number("frame_rate_hz", 1e-6, kMaxFrameRateHz);
   cam.first_frame_s = c.Number("first_frame_s", -kMaxTimeS, kMaxTimeS);
   cam.num_frames = c.IntegerOr("num_frames", 0, 0, std::numeric_limits<int>::max());
-  if (c.Has("position_ecef_m") || c.Has("cam_from_ecef")) {
-    const std::vector<double> p = c.Numbers("position_ecef_m", 3, -1e12, 1e12);
+  if (c.Has("position_ecef_m") || c.Has("cam_from_ecef") || c.Has("fx_px") || c.Has("fy_px") || c.Has("cx_px") ||
+      c.Has("cy_px")) {
+    const std::vector<double> p = c.Numbers("position_ecef_m", 3, -1e10, 1e10);
     cam.position_ecef_m = Eigen::Vector3d(p[0], p[1], p[2]);
     cam.cam_from_ecef = c.RotationMatrix("cam_from_ecef");
     cam.fx_px = c.Number("fx_px", 1e-3, 1e9);

@@ -50,7 +50,8 @@ struct VehicleConfig {
   std::vector<double> cd;             // C_D at those Mach numbers (linear, clamped)
   // Monte Carlo dispersion: the truth's C_D table is scaled by
   // exp(N(0, sigma^2)) drawn from the scenario seed (SimulateScenario); 0:
-  // the table as given. The estimator never sees the draw.
+  // the table as given. The estimator sees the draw only as the oracle
+  // drag_model: vehicle (the truth's own aerodynamics).
   double cd_dispersion_log_sigma = 0.0;
   double cl_alpha_per_rad = 0.0;      // [1/rad] lift slope during boost
   double attitude_time_constant_s = 0.0;  // [s] first-order lag tau
@@ -125,10 +126,16 @@ class TruthTrajectory {
   Eigen::Vector3d PositionAt(double t_s) const;
   Phase PhaseAt(double t_s) const;
 
+  // The factor on the vehicle's C_D table this truth flew (the seed's
+  // Monte Carlo dispersion, set by SimulateScenario; 1 without one).
+  double cd_scale() const { return cd_scale_; }
+  void set_cd_scale(double scale) { cd_scale_ = scale; }
+
  private:
   size_t IntervalIndex(double t_s) const;
   std::vector<TrajectoryState> samples_;
   std::vector<FlightEvent> events_;
+  double cd_scale_ = 1.0;
 };
 
 // Flies the vehicle from the pad to impact. Throws RuntimeFailure if the

@@ -155,7 +155,10 @@ VehicleConfig TruthVehicle(const Scenario& scenario) {
 }
 
 TruthTrajectory SimulateScenario(const Scenario& scenario) {
-  return SimulateFlight(TruthVehicle(scenario), scenario.pitch_program, scenario.launch, scenario.flight);
+  TruthTrajectory truth =
+      SimulateFlight(TruthVehicle(scenario), scenario.pitch_program, scenario.launch, scenario.flight);
+  truth.set_cd_scale(DispersedCdScale(scenario));
+  return truth;
 }
 
 std::vector<SatelliteCamera> BuildCameras(const Scenario& scenario, const TruthTrajectory& truth) {

@@ -51,11 +51,11 @@ std::string TrajectoryCsv(const TruthTrajectory& truth, double rate_hz) {
   return csv.text();
 }
 
-std::string EventsYaml(const TruthTrajectory& truth, double cd_scale) {
+std::string EventsYaml(const TruthTrajectory& truth) {
   YAML::Emitter out;
   out.SetDoublePrecision(12);
   out << YAML::BeginMap << YAML::Key << "schema_version" << YAML::Value << 1;
-  out << YAML::Key << "cd_scale" << YAML::Value << cd_scale;
+  out << YAML::Key << "cd_scale" << YAML::Value << truth.cd_scale();
   out << YAML::Key << "events" << YAML::Value << YAML::BeginMap;
   for (const FlightEvent& e : truth.events()) {
     const Geodetic g = GeodeticFromEcef(e.state.position_ecef);
@@ -169,7 +169,7 @@ void WriteSimulation(const fs::path& dir, const Scenario& scenario, const TruthT
                      const std::vector<YAML::Node>& camera_extra) {
   fs::create_directories(dir / "truth");
   WriteFileAtomically(dir / "truth" / "trajectory.csv", TrajectoryCsv(truth, 10.0));
-  WriteFileAtomically(dir / "truth" / "events.yaml", EventsYaml(truth, DispersedCdScale(scenario)));
+  WriteFileAtomically(dir / "truth" / "events.yaml", EventsYaml(truth));
   WriteFileAtomically(dir / "cameras.yaml", CamerasYaml(cameras, camera_extra));
   WriteFileAtomically(dir / "scenario.yaml", scenario.resolved_yaml);
   for (const SatelliteCamera& camera : cameras) {

@@ -26,7 +26,7 @@ namespace irtrack::sim {
 std::string TrajectoryCsv(const TruthTrajectory& truth, double rate_hz);
 // events.yaml text: the truth's C_D dispersion factor (cd_scale, 1 without
 // one) and the flight events with their time and state.
-std::string EventsYaml(const TruthTrajectory& truth, double cd_scale = 1.0);
+std::string EventsYaml(const TruthTrajectory& truth);
 // `camera_extra`, when not empty, holds one YAML map per camera whose keys
 // are appended to that camera's entry after the keys above (the renderer's
 // `sensor` block); the keys above are never changed by it.

@@ -32,6 +32,7 @@ Report MakeReport(const sim::TruthTrajectory& truth, const EstimationResult& res
   r.rms_residual_px = result.estimate.summary.rms_residual_px;
   r.rms_normalized = result.estimate.summary.rms_normalized;
   r.estimate_time_s = result.run_time_s;
+  r.truth_cd_scale = truth.cd_scale();
   const sim::TrajectoryState true_state = truth.StateAt(result.model.epoch_s);
   sim::Vector6<double> x_true;
   x_true << true_state.position_ecef, true_state.velocity_ecef;

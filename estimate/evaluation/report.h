@@ -50,7 +50,7 @@ struct Report {
   double crlb_velocity_sigma_mps = 0.0;
   double estimate_time_s = 0.0;
   // The truth's C_D factor of this seed (vehicle.cd_dispersion_log_sigma;
-  // 1 without a dispersion): set by the caller, which has the scenario.
+  // 1 without a dispersion): TruthTrajectory::cd_scale.
   double truth_cd_scale = 1.0;
 };
 

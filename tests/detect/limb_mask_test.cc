@@ -50,11 +50,11 @@ TEST(LimbExclusionMask, IsABandAlongTheLimbAsWideAsAsked) {
   EXPECT_TRUE(mask(479 + 30, 640));
   EXPECT_FALSE(mask(479 - 40, 640)) << "the Earth side beyond the margin";
   EXPECT_FALSE(mask(479 + 40, 640)) << "the space side beyond the margin";
-  // The band's rows in the centre column: 2 * 32 + 1 wide, give or take
-  // the boundary pixel's side.
+  // The band's rows in the centre column: 32 on each side of the boundary
+  // (dilation adds 32 rows of space, erosion takes 32 of Earth).
   int rows = 0;
   for (int y = 0; y < 960; ++y) rows += mask(y, 640) != 0;
-  EXPECT_NEAR(rows, 65, 1);
+  EXPECT_EQ(rows, 64);
 }
 
 TEST(LimbExclusionMask, IsEmptyWithoutALimbPoseOrMargin) {

@@ -57,6 +57,25 @@ class PaperImpact : public ::testing::Test {
   sim::Vector6<double> state_;
 };
 
+// drag_model: vehicle is the oracle: the table the truth flew, this seed's
+// C_D dispersion included; the observer's ballistic coefficient does not
+// depend on the draw.
+TEST(MakeDynamics, TheVehicleOracleFliesTheTruthsDispersedTable) {
+  const testutil::ReferenceWorld& world = testutil::PaperWorld();
+  const double scale = world.truth.cd_scale();
+  ASSERT_NE(scale, 1.0) << "paper.yaml's seed draws a dispersion";
+  EstimationConfig config;
+  config.drag = EstimationConfig::Drag::kVehicle;
+  const sim::BallisticModel oracle = MakeDynamics(config, world.file.sim);
+  ASSERT_EQ(oracle.drag.cd.size(), world.file.sim.vehicle.cd.size());
+  for (size_t i = 0; i < oracle.drag.cd.size(); ++i) {
+    EXPECT_DOUBLE_EQ(oracle.drag.cd[i], scale * world.file.sim.vehicle.cd[i]);
+  }
+  config.drag = EstimationConfig::Drag::kBallisticCoefficient;
+  config.ballistic_coefficient_kgpm2 = 12000.0;
+  EXPECT_EQ(MakeDynamics(config, world.file.sim).drag.cd, sim::DragModel::FromBallisticCoefficient(12000.0).cd);
+}
+
 TEST_F(PaperImpact, TrueStateLandsOnTheTrueImpact) {
   const testutil::ReferenceWorld& world = testutil::PaperWorld();
   const ImpactPrediction p = PredictImpact(epoch_, state_, 0.0, Eigen::Matrix<double, 7, 7>::Zero(), model_);

@@ -222,8 +222,8 @@ TEST(ApparentTrackPoint, ACameraPointedAwayNeverSeesTheTarget) {
 
 // vehicle.cd_dispersion_log_sigma: the truth's C_D is scaled by a lognormal
 // draw of the seed, the same draw every time for one seed, with the
-// configured spread over seeds; the parsed vehicle (what an estimator with
-// drag_model: vehicle reads) keeps the nominal table.
+// configured spread over seeds; the parsed vehicle (what the estimator's
+// ballistic-coefficient prior is built around) keeps the nominal table.
 TEST(DispersedCdScale, IsOneWithoutADispersionAndLognormalOverSeedsWithOne) {
   Scenario s = PaperScenario();
   s.vehicle.cd_dispersion_log_sigma = 0.0;
@@ -256,11 +256,15 @@ TEST(DispersedCdScale, ChangesTheTruthsDescentButNotTheParsedVehicle) {
   const double scale = DispersedCdScale(dispersed);
   ASSERT_GT(std::abs(std::log(scale)), 0.01) << "this seed draws almost no dispersion: pick another";
   const TruthTrajectory a = SimulateScenario(nominal), b = SimulateScenario(dispersed);
-  // More drag, a shorter flight (and the other way round).
+  EXPECT_EQ(b.cd_scale(), scale);
+  EXPECT_EQ(a.cd_scale(), 1.0);
+  // More drag (in boost and in the descent alike), a slower impact, and
+  // the other way round.
+  const double va = a.Event("impact").state.velocity_ecef.norm(), vb = b.Event("impact").state.velocity_ecef.norm();
   if (scale > 1.0) {
-    EXPECT_LT(b.ImpactTime(), a.ImpactTime());
+    EXPECT_LT(vb, va);
   } else {
-    EXPECT_GT(b.ImpactTime(), a.ImpactTime());
+    EXPECT_GT(vb, va);
   }
   EXPECT_THAT(ParseError(Edited("cd_dispersion_log_sigma: 0.3", "cd_dispersion_log_sigma: -0.1")),
               HasSubstr("cd_dispersion_log_sigma"));

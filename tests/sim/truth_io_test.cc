@@ -59,6 +59,9 @@ TEST(EventsYaml, AllFiveEventsWithTimeAndState) {
   const TruthTrajectory& truth = PaperTruth();
   const YAML::Node root = YAML::Load(EventsYaml(truth));
   EXPECT_EQ(root["schema_version"].as<int>(), 1);
+  // paper.yaml's seed draws a C_D dispersion (vehicle.cd_dispersion_log_sigma).
+  EXPECT_NE(truth.cd_scale(), 1.0);
+  EXPECT_NEAR(root["cd_scale"].as<double>(), truth.cd_scale(), 1e-11);  // 12 significant digits
   for (const char* name : {"launch", "burnout", "apogee", "terminal", "impact"}) {
     const YAML::Node e = root["events"][name];
     ASSERT_TRUE(e) << name;
