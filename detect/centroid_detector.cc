@@ -1350,6 +1350,12 @@ std::vector<Detection> CentroidDetector::Detect(const cv::Mat1w& frame, const Fr
     }
     Detection d;
     if (!Measure(frame, info, peak, &d)) continue;
+    if (exclude) {
+      // A source centred inside the band whose outer pixels made a peak at
+      // its edge: what counts is where it was measured.
+      const int u = static_cast<int>(std::lround(d.pixel.x())), v = static_cast<int>(std::lround(d.pixel.y()));
+      if (u >= 0 && v >= 0 && u < frame.cols && v < frame.rows && (*info.exclusion_mask)(v, u)) continue;
+    }
     if (d.flags & kFlagExtended) extended_components.push_back(peak.component);
     detections.push_back(std::move(d));
   }

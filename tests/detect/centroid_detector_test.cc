@@ -216,8 +216,8 @@ TEST(CentroidDetector, EmptyFrameGivesNoDetection) {
 }
 
 // FrameInfo::exclusion_mask (the limb band): a bright source inside it is
-// not reported, the same source outside it is; a mask of the wrong size is
-// an input error, not a read out of bounds.
+// not reported, also 2 px inside its edge, the same source outside it is; a
+// mask of the wrong size is an input error, not a read out of bounds.
 TEST(CentroidDetector, NoSourceIsReportedInsideTheExclusionMask) {
   std::mt19937_64 rng(11);
   SyntheticFrameSpec spec;
@@ -232,6 +232,11 @@ TEST(CentroidDetector, NoSourceIsReportedInsideTheExclusionMask) {
   info.exclusion_mask = &mask;
   EXPECT_EQ(detector.Detect(frame, info).size(), 1u) << "an empty band excludes nothing";
   mask(cv::Rect(90, 70, 20, 20)).setTo(255);
+  EXPECT_TRUE(detector.Detect(frame, info).empty());
+  // Just inside the band's edge (2 px): the pixels outside the band would
+  // make a peak of their own, but the source is measured inside it.
+  mask.setTo(0);
+  mask(cv::Rect(0, 0, 103, 192)).setTo(255);  // columns 0-102, the source at 100.3
   EXPECT_TRUE(detector.Detect(frame, info).empty());
   mask.setTo(0);
   mask(cv::Rect(150, 70, 20, 20)).setTo(255);

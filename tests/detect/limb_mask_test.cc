@@ -94,6 +94,15 @@ TEST(ParseCameraDescription, ReadsThePoseOrNamesTheBadKey) {
   }
   EXPECT_THROW(ParseCameraDescription(Entry("position_ecef_m: [42164000, 0, 0]\n")), ConfigError)
       << "a position without the rest of the pose";
+  EXPECT_THROW(ParseCameraDescription(Entry("fx_px: 1000\n")), ConfigError) << "intrinsics without a position";
+  try {
+    ParseCameraDescription(Entry(
+        "position_ecef_m: [42164000, 0, 0]\ncam_from_ecef: [[1, 0, 0], [0, 1, 0], [0, 0, -1]]\n"
+        "fx_px: 1000\nfy_px: 1000\ncx_px: 31.5\ncy_px: 23.5\n"));
+    FAIL() << "a reflection was accepted as cam_from_ecef";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("determinant"));
+  }
 }
 
 }  // namespace
