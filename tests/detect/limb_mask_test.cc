@@ -72,6 +72,19 @@ ConfigReader Entry(const std::string& extra) {
                                   "cameras.yaml");
 }
 
+// The error of a whole pose whose cam_from_ecef is `rows` ("" and a test
+// failure if it was accepted).
+std::string RotationError(const std::string& rows) {
+  try {
+    ParseCameraDescription(Entry("position_ecef_m: [42164000, 0, 0]\ncam_from_ecef: " + rows +
+                                 "\nfx_px: 1000\nfy_px: 1000\ncx_px: 31.5\ncy_px: 23.5\n"));
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "cam_from_ecef " << rows << " was accepted";
+  return "";
+}
+
 TEST(ParseCameraDescription, ReadsThePoseOrNamesTheBadKey) {
   EXPECT_FALSE(ParseCameraDescription(Entry("")).has_pose);
   const std::string pose =
@@ -83,26 +96,14 @@ TEST(ParseCameraDescription, ReadsThePoseOrNamesTheBadKey) {
   EXPECT_EQ(c.position_ecef_m.x(), 42164000.0);
   EXPECT_EQ(c.cam_from_ecef(0, 2), 1.0);
   EXPECT_EQ(c.cy_px, 23.5);
-  try {
-    ParseCameraDescription(Entry(
-        "position_ecef_m: [42164000, 0, 0]\ncam_from_ecef: [[0, 0, 1], [0, 1, 0], [0, 0, 1]]\n"
-        "fx_px: 1000\nfy_px: 1000\ncx_px: 31.5\ncy_px: 23.5\n"));
-    FAIL() << "a singular cam_from_ecef was accepted";
-  } catch (const ConfigError& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("cam_from_ecef"));
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("rotation"));
-  }
+  EXPECT_THAT(RotationError("[[0, 0, 1], [0, 1, 0], [0, 0, 1]]"),
+              ::testing::AllOf(::testing::HasSubstr("cam_from_ecef"), ::testing::HasSubstr("rotation")))
+      << "a singular cam_from_ecef";
   EXPECT_THROW(ParseCameraDescription(Entry("position_ecef_m: [42164000, 0, 0]\n")), ConfigError)
       << "a position without the rest of the pose";
   EXPECT_THROW(ParseCameraDescription(Entry("fx_px: 1000\n")), ConfigError) << "intrinsics without a position";
-  try {
-    ParseCameraDescription(Entry(
-        "position_ecef_m: [42164000, 0, 0]\ncam_from_ecef: [[1, 0, 0], [0, 1, 0], [0, 0, -1]]\n"
-        "fx_px: 1000\nfy_px: 1000\ncx_px: 31.5\ncy_px: 23.5\n"));
-    FAIL() << "a reflection was accepted as cam_from_ecef";
-  } catch (const ConfigError& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("determinant"));
-  }
+  EXPECT_THAT(RotationError("[[1, 0, 0], [0, 1, 0], [0, 0, -1]]"), ::testing::HasSubstr("determinant"))
+      << "a reflection as cam_from_ecef";
 }
 
 }  // namespace
