@@ -331,28 +331,47 @@ void QuantizeRow(const SensorChain& chain, const float* mean_e, const float* z,
   }
 }
 
-void FixLowSignalPixels(const SensorChain& chain, PhiloxKey poisson_key, std::uint32_t first_pixel,
-                        long long frame, const float* mean_e, const float* z,
-                        const std::int16_t* offset_q, float offset_step_dn, int n,
-                        std::uint16_t* out) {
-  for (int i = 0; i < n; ++i) {
-    const float m = mean_e[i];
-    if (!(m < chain.gaussian_min_e)) continue;
-    const std::uint32_t k = PoissonDraw(m, poisson_key, first_pixel + static_cast<std::uint32_t>(i), frame);
-    const float e = std::min(static_cast<float>(k), chain.full_well_e) + chain.read_noise_e * z[i];
-    out[i] = ToCounts(chain, e, offset_q[i], offset_step_dn);
-  }
-}
+namespace {
 
-std::uint32_t PoissonDraw(double mean, PhiloxKey key, std::uint32_t index, long long frame) {
+// The per-mean constants of both methods, kept across the pixels of a row:
+// the dark pixels of space share one mean, so a row of them costs one exp
+// (inversion) or one sqrt and log (rejection) instead of one per pixel.
+struct InversionCache {
+  double mean = -1.0;
+  double exp_minus_mean = 0.0;
+};
+
+struct RejectionConstants {
+  double mean = -1.0;
+  double log_mean = 0.0;
+  double a = 0.0;
+  double b = 0.0;
+  double inv_alpha = 0.0;
+  double v_r = 0.0;
+};
+
+std::uint32_t PoissonDrawRejection(double mean, const PhiloxBlock& first, PhiloxKey key,
+                                   std::uint32_t index, long long frame,
+                                   RejectionConstants* constants);
+
+// PoissonDraw with the pixel's first block (counter draw 0) given.
+struct PoissonCache {
+  InversionCache inversion;
+  RejectionConstants rejection;
+};
+
+std::uint32_t PoissonDrawFrom(double mean, const PhiloxBlock& first, PhiloxKey key,
+                              std::uint32_t index, long long frame, PoissonCache* caches) {
   if (!(mean > 0.0)) return 0;
-  std::uint32_t draw = 0;
-  auto next_block = [&]() { return Philox4x32(FrameCounter(index, frame, draw++), key); };
   if (mean < kPoissonInversionMaxMean) {
     // Inversion: the smallest k with F(k) >= U.
-    const PhiloxBlock w = next_block();
-    const double u = UniformOpenDouble(w[0], w[1]);
-    double p = std::exp(-mean);
+    const double u = UniformOpenDouble(first[0], first[1]);
+    InversionCache* cache = &caches->inversion;
+    if (mean != cache->mean) {
+      cache->mean = mean;
+      cache->exp_minus_mean = std::exp(-mean);
+    }
+    double p = cache->exp_minus_mean;
     double cdf = p;
     int k = 0;
     while (u > cdf && k < kPoissonInversionMaxK) {
@@ -362,15 +381,74 @@ std::uint32_t PoissonDraw(double mean, PhiloxKey key, std::uint32_t index, long 
     }
     return static_cast<std::uint32_t>(k);
   }
+  return PoissonDrawRejection(mean, first, key, index, frame, &caches->rejection);
+}
+
+}  // namespace
+
+void FixLowSignalPixels(const SensorChain& chain, PhiloxKey poisson_key, std::uint32_t first_pixel,
+                        long long frame, const float* mean_e, const float* z,
+                        const std::int16_t* offset_q, float offset_step_dn, int n,
+                        std::uint16_t* out) {
+  // The first block of every pixel of a chunk at once (the vector Philox):
+  // a row of space is nearly all low-signal pixels, and one block per pixel
+  // drawn one at a time cost more than the rest of the frame.
+  constexpr int kChunk = 256;
+  std::uint32_t w[4][kChunk];
+  const KeySchedule ks = Schedule(poisson_key);
+  const auto f = static_cast<std::uint64_t>(frame);
+  PoissonCache cache;
+  for (int c0 = 0; c0 < n; c0 += kChunk) {
+    const int count = std::min(kChunk, n - c0);
+    int low = 0;
+    for (int i = c0; i < c0 + count; ++i) low += mean_e[i] < chain.gaussian_min_e;
+    if (low == 0) continue;
+    const std::uint32_t index0 = first_pixel + static_cast<std::uint32_t>(c0);
+    PhiloxWords(ks, index0, static_cast<std::uint32_t>(f), static_cast<std::uint32_t>(f >> 32),
+                count, {w[0], w[1], w[2], w[3]});
+    for (int j = 0; j < count; ++j) {
+      const int i = c0 + j;
+      const float m = mean_e[i];
+      if (!(m < chain.gaussian_min_e)) continue;
+      const PhiloxBlock first = {w[0][j], w[1][j], w[2][j], w[3][j]};
+      const std::uint32_t k =
+          PoissonDrawFrom(m, first, poisson_key, index0 + static_cast<std::uint32_t>(j), frame, &cache);
+      const float e = std::min(static_cast<float>(k), chain.full_well_e) + chain.read_noise_e * z[i];
+      out[i] = ToCounts(chain, e, offset_q[i], offset_step_dn);
+    }
+  }
+}
+
+std::uint32_t PoissonDraw(double mean, PhiloxKey key, std::uint32_t index, long long frame) {
+  PoissonCache cache;
+  return PoissonDrawFrom(mean, Philox4x32(FrameCounter(index, frame, 0), key), key, index, frame,
+                         &cache);
+}
+
+namespace {
+
+// Hormann's PTRS for mean >= kPoissonInversionMaxMean; `first` is the block
+// of counter draw 0, the later ones are drawn as needed.
+std::uint32_t PoissonDrawRejection(double mean, const PhiloxBlock& first, PhiloxKey key,
+                                   std::uint32_t index, long long frame,
+                                   RejectionConstants* constants) {
+  std::uint32_t draw = 0;
+  auto next_block = [&]() {
+    return draw++ == 0 ? first : Philox4x32(FrameCounter(index, frame, draw - 1), key);
+  };
   // PTRS: W. Hormann, "The transformed rejection method for generating
   // Poisson random variables", Insurance: Mathematics and Economics 12
   // (1993) 39-45. Constants as published there.
-  const double sqrt_mean = std::sqrt(mean);
-  const double log_mean = std::log(mean);
-  const double b = 0.931 + 2.53 * sqrt_mean;
-  const double a = -0.059 + 0.02483 * b;
-  const double inv_alpha = 1.1239 + 1.1328 / (b - 3.4);
-  const double v_r = 0.9277 - 3.6224 / (b - 2.0);
+  RejectionConstants& c = *constants;
+  if (mean != c.mean) {
+    c.mean = mean;
+    c.log_mean = std::log(mean);
+    c.b = 0.931 + 2.53 * std::sqrt(mean);
+    c.a = -0.059 + 0.02483 * c.b;
+    c.inv_alpha = 1.1239 + 1.1328 / (c.b - 3.4);
+    c.v_r = 0.9277 - 3.6224 / (c.b - 2.0);
+  }
+  const double log_mean = c.log_mean, a = c.a, b = c.b, inv_alpha = c.inv_alpha, v_r = c.v_r;
   while (true) {
     const PhiloxBlock w = next_block();
     const double u = UniformOpenDouble(w[0], w[1]) - 0.5;
@@ -385,5 +463,7 @@ std::uint32_t PoissonDraw(double mean, PhiloxKey key, std::uint32_t index, long 
     }
   }
 }
+
+}  // namespace
 
 }  // namespace irtrack::render

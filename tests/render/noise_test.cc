@@ -173,5 +173,34 @@ TEST(QuantizeRow, FlatFieldVarianceIsShotPlusReadPlusQuantization) {
   }
 }
 
+// The row path draws each low-signal pixel's first block in chunks (vector
+// Philox); every pixel must get exactly the draw PoissonDraw gives it alone,
+// across chunk boundaries, for both the inversion (mean < 10) and the
+// rejection (mean >= 10) branch, with pixels above gaussian_min_e untouched.
+TEST(FixLowSignalPixels, EqualsOnePoissonDrawPerPixel) {
+  SensorChain c = TestChain();
+  c.inv_gain_dn_per_e = 1.0f;
+  c.read_noise_e = 0.0f;
+  const int width = 700;  // three chunks, the last partial
+  std::vector<float> mean(width), z(width, 0.0f);
+  const float levels[] = {0.0f, 0.3f, 2.5f, 2.5f, 9.99f, 10.0f, 37.0f, 400.0f, 5000.0f};
+  for (int x = 0; x < width; ++x) mean[x] = levels[(x * 7) % 9];
+  std::vector<std::int16_t> offset(width, 0);
+  std::vector<std::uint16_t> out(width, 7);
+  const PhiloxKey poisson = KeyFor(11, "row", Stream::kPoisson);
+  const std::uint32_t first = 123456;
+  const long long frame = 4242;
+  FixLowSignalPixels(c, poisson, first, frame, mean.data(), z.data(), offset.data(), 0.0f, width,
+                     out.data());
+  for (int x = 0; x < width; ++x) {
+    if (!(mean[x] < c.gaussian_min_e)) {
+      EXPECT_EQ(out[x], 7) << "pixel " << x << " is not low-signal";
+      continue;
+    }
+    const std::uint32_t k = PoissonDraw(mean[x], poisson, first + x, frame);
+    EXPECT_EQ(out[x], 500 + k) << "pixel " << x << " mean " << mean[x];
+  }
+}
+
 }  // namespace
 }  // namespace irtrack::render
