@@ -31,6 +31,7 @@ void AddDetectCommands(CLI::App& app) {
     double first_frame_s = 0.0;
     double saturation_dn = 65535.0;
     bool fit_sigma = false;
+    int limb_exclusion_px = detect::DetectOptions{}.limb_exclusion_px;
   };
   auto a = std::make_shared<DetectArgs>();
   CLI::App* cmd = app.add_subcommand(
@@ -46,6 +47,8 @@ void AddDetectCommands(CLI::App& app) {
   cmd->add_option("--gain-e-per-dn", a->gain_e_per_dn, "gain [e-/DN] (overrides the camera's)");
   cmd->add_option("--threshold-snr", a->threshold_snr, "matched-filter detection threshold [sigma]");
   cmd->add_flag("--fit-sigma", a->fit_sigma, "fit the PSF sigma too");
+  cmd->add_option("--limb-exclusion-px", a->limb_exclusion_px,
+                  "no sources within this many px of the Earth's limb (cameras with a pose; 0: off)");
   cmd->add_option("--format", a->format, "frame files to read: auto, png or fits");
   cmd->add_option("--camera", a->cameras, "only these camera ids");
   cmd->add_option("--threads", a->threads, "worker threads (0 = all cores)");
@@ -54,6 +57,7 @@ void AddDetectCommands(CLI::App& app) {
     detect::DetectRunOptions options;
     options.detect.threshold_snr = a->threshold_snr;
     options.detect.fit.fit_sigma = a->fit_sigma;
+    options.detect.limb_exclusion_px = a->limb_exclusion_px;
     options.format = detect::ParseFrameFormat(a->format);
     options.threads = a->threads;
     options.quiet = a->quiet;
@@ -92,15 +96,19 @@ void AddDetectCommands(CLI::App& app) {
   struct ScoreArgs {
     std::string dataset;
     double gate_px = detect::ScoreOptions{}.match_gate_px;
+    int limb_exclusion_px = detect::DetectOptions{}.limb_exclusion_px;
   };
   auto s = std::make_shared<ScoreArgs>();
   CLI::App* score = app.add_subcommand(
       "score", "Score detections, tracks and burn-out against the truth; writes detection_report.yaml");
   score->add_option("dataset", s->dataset, "dataset directory (after irtrack detect)")->required();
   score->add_option("--gate-px", s->gate_px, "match gate [px]");
+  score->add_option("--limb-exclusion-px", s->limb_exclusion_px,
+                    "the limb band irtrack detect excluded [px] (frames in it are counted apart)");
   score->callback([s]() {
     detect::ScoreOptions options;
     options.match_gate_px = s->gate_px;
+    options.limb_exclusion_px = s->limb_exclusion_px;
     std::cout << detect::ScoreAndWriteReport(s->dataset, options);
     std::cout << "wrote " << s->dataset << "/detection_report.yaml\n";
   });

@@ -423,10 +423,15 @@ void CorrectCurvature(const cv::Mat1f& bins, int inner, int outer, int bin, int 
     cs.vbig = cs.vsmall;
     for (int y = by - big; y < by - small; ++y) AddRow(clipped[y], bw, cs.vbig.data());
     for (int y = by + small + 1; y <= by + big; ++y) AddRow(clipped[y], bw, cs.vbig.data());
+    // Running sums in registers: two independent add chains instead of a
+    // store and reload of the previous element per step.
+    double run_small = 0.0, run_big = 0.0;
     cs.psmall[0] = cs.pbig[0] = 0.0;
     for (int x = 0; x < bw; ++x) {
-      cs.psmall[x + 1] = cs.psmall[x] + cs.vsmall[x];
-      cs.pbig[x + 1] = cs.pbig[x] + cs.vbig[x];
+      run_small += cs.vsmall[x];
+      run_big += cs.vbig[x];
+      cs.psmall[x + 1] = run_small;
+      cs.pbig[x + 1] = run_big;
     }
     for (int i = 0; i < nx; ++i) {
       const int bx = std::clamp(node(i, bw), big, bw - 1 - big);

@@ -18,6 +18,7 @@
 #include "detect/centroid_detector.h"
 #include "detect/cramer_rao.h"
 #include "detect/dataset_io.h"
+#include "detect/limb_mask.h"
 
 namespace irtrack::detect {
 
@@ -156,10 +157,19 @@ CameraScore ScoreCamera(const fs::path& dataset_dir, const CameraDescription& ca
   std::map<std::string, PhaseScore> phases;
   StatsAccumulator all, point;
   std::vector<char> matched(detections.size(), 0);
+  score.limb_band_known = camera.has_pose;
+  const cv::Mat1b band = LimbExclusionMask(camera, options.limb_exclusion_px);
+  auto in_band = [&](const Eigen::Vector2d& p) {
+    if (band.empty()) return false;
+    const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+    return x >= 0 && y >= 0 && x < band.cols && y < band.rows && band(y, x) != 0;
+  };
   // Frames the detector processed: those in the truth (every rendered frame).
   for (const TruthRow& row : truth) {
     if (!row.visible) continue;
     ++score.visible;
+    const bool banded = in_band(row.centroid);
+    score.visible_in_limb_band += banded;
     PhaseScore& phase = phases[row.phase];
     phase.phase = row.phase;
     ++phase.visible;
@@ -180,6 +190,7 @@ CameraScore ScoreCamera(const fs::path& dataset_dir, const CameraDescription& ca
     if (best == detections.size()) continue;
     matched[best] = 1;
     ++score.detected;
+    score.detected_in_limb_band += banded;
     ++phase.detected;
     ++score.snr_bins[bin].detected;
     const Detection& d = detections[best];
@@ -208,6 +219,9 @@ CameraScore ScoreCamera(const fs::path& dataset_dir, const CameraDescription& ca
   score.false_alarms_per_pixel =
       score.false_alarms_per_frame / (double(camera.width_px) * camera.height_px);
   score.pd = score.visible > 0 ? double(score.detected) / score.visible : 0.0;
+  const long long outside = score.visible - score.visible_in_limb_band;
+  score.pd_outside_limb_band =
+      outside > 0 ? double(score.detected - score.detected_in_limb_band) / outside : 0.0;
   score.centroid = all.Result();
   score.point_centroid = point.Result();
   for (auto& [name, phase] : phases) {
@@ -284,6 +298,10 @@ void EmitStats(YAML::Emitter& out, const CentroidStats& s) {
 }  // namespace
 
 void ScoreOptions::Validate() const {
+  if (limb_exclusion_px < 0) {
+    throw ConfigError("--limb-exclusion-px = " + std::to_string(limb_exclusion_px) +
+                      " must be >= 0");
+  }
   if (!(std::isfinite(match_gate_px) && match_gate_px > 0.0)) {
     throw ConfigError("--gate-px = " + FormatNumber(match_gate_px) + " must be positive");
   }
@@ -321,6 +339,14 @@ std::string ScoreReportYaml(const std::vector<CameraScore>& scores, const ScoreO
     out << YAML::Key << "visible_frames" << YAML::Value << s.visible;
     out << YAML::Key << "detected" << YAML::Value << s.detected;
     out << YAML::Key << "detection_probability" << YAML::Value << s.pd;
+    out << YAML::Key << "detection_probability_outside_limb_band" << YAML::Value
+        << s.pd_outside_limb_band;
+    out << YAML::Key << "limb_band" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "known" << YAML::Value << s.limb_band_known;
+    out << YAML::Key << "exclusion_px" << YAML::Value << options.limb_exclusion_px;
+    out << YAML::Key << "visible_frames" << YAML::Value << s.visible_in_limb_band;
+    out << YAML::Key << "detected" << YAML::Value << s.detected_in_limb_band;
+    out << YAML::EndMap;
     out << YAML::Key << "false_alarms" << YAML::Value << s.false_alarms;
     out << YAML::Key << "false_alarms_per_frame" << YAML::Value << s.false_alarms_per_frame;
     out << YAML::Key << "false_alarms_per_pixel" << YAML::Value << s.false_alarms_per_pixel;
@@ -386,9 +412,9 @@ std::string ScoreReportYaml(const std::vector<CameraScore>& scores, const ScoreO
 std::string ScoreTable(const std::vector<CameraScore>& scores) {
   std::ostringstream out;
   char line[256];
-  std::snprintf(line, sizeof(line), "%-10s %7s %9s %9s %9s %9s %8s %8s %6s %6s %10s\n", "camera",
-                "Pd", "FA/frame", "FA/pixel", "bias_u", "bias_v", "rms_px", "crlb_px", "ratio",
-                "tracks", "burnout_s");
+  std::snprintf(line, sizeof(line), "%-10s %7s %6s %9s %9s %9s %9s %8s %8s %6s %6s %10s\n",
+                "camera", "Pd", "limb", "FA/frame", "FA/pixel", "bias_u", "bias_v", "rms_px",
+                "crlb_px", "ratio", "tracks", "burnout_s");
   out << line;
   for (const CameraScore& s : scores) {
     const CentroidStats& c = s.point_centroid.count > 0 ? s.point_centroid : s.centroid;
@@ -397,14 +423,23 @@ std::string ScoreTable(const std::vector<CameraScore>& scores) {
       std::snprintf(burn, sizeof(burn), "%+.3f", s.burnout_error_s);
     }
     std::snprintf(line, sizeof(line),
-                  "%-10s %7.4f %9.3g %9.3g %+9.4f %+9.4f %8.4f %8.4f %6.3f %3lld/%-2lld %10s\n",
-                  s.camera_id.c_str(), s.pd, s.false_alarms_per_frame, s.false_alarms_per_pixel,
+                  "%-10s %7.4f %6lld %9.3g %9.3g %+9.4f %+9.4f %8.4f %8.4f %6.3f %3lld/%-2lld %10s\n",
+                  s.camera_id.c_str(), s.pd, s.visible_in_limb_band, s.false_alarms_per_frame,
+                  s.false_alarms_per_pixel,
                   c.bias_u_px, c.bias_v_px, c.rms_px, c.crlb_px, c.ratio, s.true_tracks, s.tracks,
                   burn);
     out << line;
   }
-  out << "(centroid columns: point-source detections; tracks: true/confirmed; burnout: "
-         "estimate - truth)\n";
+  out << "(Pd over all visible frames; limb: visible frames in the Earth's limb band the "
+         "detector excludes; centroid columns: point-source detections; tracks: "
+         "true/confirmed; burnout: estimate - truth)\n";
+  for (const CameraScore& s : scores) {
+    if (s.visible_in_limb_band == 0) continue;
+    char note[160];
+    std::snprintf(note, sizeof(note), "%s: Pd outside the limb band %.4f (%lld of %lld visible frames in it)\n",
+                  s.camera_id.c_str(), s.pd_outside_limb_band, s.visible_in_limb_band, s.visible);
+    out << note;
+  }
   return out.str();
 }
 

@@ -21,6 +21,13 @@
 // detections match the truth), and the burn-out time error against the
 // first frame whose phase is not "boost". Extended (boost plume) detections
 // are not point sources, so their CRLB is only indicative.
+//
+// When cameras.yaml gives a camera's pose, the Earth's limb band the
+// detector excludes (LimbExclusionMask with limb_exclusion_px, the
+// detector's default unless `irtrack detect` was given another) is known:
+// visible frames whose true centroid falls in it are counted apart
+// (limb_band), and detection_probability_outside_limb_band is the Pd over
+// the other visible frames, the figure the detector answers for.
 #pragma once
 
 #include <filesystem>
@@ -28,11 +35,14 @@
 #include <vector>
 
 #include "detect/burnout.h"
+#include "detect/centroid_detector.h"
 
 namespace irtrack::detect {
 
 struct ScoreOptions {
   double match_gate_px = 2.0;  // [px]
+  // The detector's limb band half-width [px] (DetectOptions::limb_exclusion_px).
+  int limb_exclusion_px = DetectOptions{}.limb_exclusion_px;
   // Edges of the truth peak_snr bins; the last bin is open.
   std::vector<double> snr_bin_edges = {0.0, 5.0, 8.0, 10.0, 20.0, 50.0, 100.0};
 
@@ -75,6 +85,10 @@ struct CameraScore {
   long long visible = 0;
   long long detected = 0;
   double pd = 0.0;
+  bool limb_band_known = false;    // cameras.yaml has the pose
+  long long visible_in_limb_band = 0;
+  long long detected_in_limb_band = 0;
+  double pd_outside_limb_band = 0.0;
   long long false_alarms = 0;
   double false_alarms_per_frame = 0.0;
   double false_alarms_per_pixel = 0.0;

@@ -4,11 +4,13 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <random>
 
 #include "core/csv.h"
+#include "core/wgs84.h"
 #include "detect/cramer_rao.h"
 #include "detect/frame_io.h"
 #include "tests/detect/synthetic_frame.h"
@@ -28,11 +30,25 @@ void WriteSyntheticDataset(const fs::path& dir, const SyntheticDatasetSpec& spec
   std::ofstream yaml(dir / "cameras.yaml");
   yaml << "schema_version: 1\ncameras:\n";
   for (const SyntheticCamera& cam : spec.cameras) {
+    constexpr double kFocalPx = 36000.0;
+    constexpr double kGeoRadiusM = 42164000.0;
+    const double cx = (spec.width_px - 1) / 2.0;
+    std::string rotation = "[[0, 1, 0], [0, 0, 1], [1, 0, 0]]";
+    if (std::isfinite(spec.limb_u_px)) {
+      // Boresight tilted from nadir (-x) towards +y by theta, image right
+      // the direction of growing tilt: column u looks theta + (u - cx) / f
+      // off nadir, and the limb is where that equals asin(a / r).
+      const double theta = std::asin(kWgs84A / kGeoRadiusM) - (spec.limb_u_px - cx) / kFocalPx;
+      char buffer[256];
+      std::snprintf(buffer, sizeof(buffer), "[[%.17g, %.17g, 0], [0, 0, -1], [%.17g, %.17g, 0]]",
+                    std::sin(theta), std::cos(theta), -std::cos(theta), std::sin(theta));
+      rotation = buffer;
+    }
     yaml << "  - id: " << cam.id << "\n"
-         << "    position_ecef_m: [42164000.0, 0.0, 0.0]\n"
-         << "    cam_from_ecef: [[0, 1, 0], [0, 0, 1], [1, 0, 0]]\n"
-         << "    fx_px: 36000.0\n    fy_px: 36000.0\n"
-         << "    cx_px: " << (spec.width_px - 1) / 2.0 << "\n    cy_px: " << (spec.height_px - 1) / 2.0 << "\n"
+         << "    position_ecef_m: [" << kGeoRadiusM << ", 0.0, 0.0]\n"
+         << "    cam_from_ecef: " << rotation << "\n"
+         << "    fx_px: " << kFocalPx << "\n    fy_px: " << kFocalPx << "\n"
+         << "    cx_px: " << cx << "\n    cy_px: " << (spec.height_px - 1) / 2.0 << "\n"
          << "    width_px: " << spec.width_px << "\n    height_px: " << spec.height_px << "\n"
          << "    frame_rate_hz: " << spec.frame_rate_hz << "\n"
          << "    first_frame_s: " << cam.first_frame_s << "\n"

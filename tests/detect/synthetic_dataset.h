@@ -3,10 +3,13 @@
 // <camera>/truth.csv) drawn with the synthetic frames of synthetic_frame.h:
 // a point target moving in a straight line whose flux drops by
 // `burnout_drop` at frame `burnout_frame` (phase boost before, midcourse
-// after), and one hot pixel.
+// after), and one hot pixel. The camera looks from GEO away from the Earth,
+// unless limb_u_px puts the Earth's limb (in the pose only: the frames do
+// not draw the Earth) along that column.
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -31,6 +34,9 @@ struct SyntheticDatasetSpec {
   double psf_sigma_px = 1.0;
   std::vector<SyntheticCamera> cameras = {SyntheticCamera{}};
   std::vector<int> skip_frames;  // frames not written (missing)
+  // The pose tilted so that the limb of the WGS84 equator runs down this
+  // column, the Earth to its left; NaN: no Earth in the field.
+  double limb_u_px = std::numeric_limits<double>::quiet_NaN();
   unsigned seed = 1;
 };
 
