@@ -36,7 +36,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr int kCampaignVersion = 2;  // 2: runs.csv appends truth_cd_scale
+// 2: runs.csv appends truth_cd_scale; 3: and crlb_with_pose_cep50_km.
+constexpr int kCampaignVersion = 3;
 constexpr std::uint64_t kSeedMask = (std::uint64_t{1} << 62) - 1;  // scenario.seed's range
 
 std::string Trim(const std::string& s) {
@@ -290,7 +291,8 @@ std::vector<std::string> RunsColumns(const CampaignDefinition& definition) {
        {"converged", "failure", "impact_error_km", "cep50_km", "cep90_km", "crlb_cep50_km", "inside_90", "nees",
         "position_error_m", "velocity_error_mps", "pos_err_x_m", "pos_err_y_m", "pos_err_z_m", "vel_err_x_mps",
         "vel_err_y_mps", "vel_err_z_mps", "rms_residual_px", "centroid_rms_px", "burnout_error_s",
-        "num_observations", "crlb_correlated_cep50_km", "crlb_position_sigma_m", "truth_cd_scale"}) {
+        "num_observations", "crlb_correlated_cep50_km", "crlb_position_sigma_m", "truth_cd_scale",
+        "crlb_with_pose_cep50_km"}) {
     c.push_back(name);
   }
   return c;
@@ -349,12 +351,13 @@ std::string RunCampaignJob(const CampaignDefinition& definition, long long job) 
     if (!row_failure.empty()) {
       f.push_back("0");
       f.push_back(CsvSafe(row_failure));
-      // Every column after "failure" is empty but the last, truth_cd_scale,
-      // which the scenario gives without a run (so failures can be checked
-      // against the drag draw).
+      // Every column after "failure" is empty but truth_cd_scale, which the
+      // scenario gives without a run (so failures can be checked against
+      // the drag draw); it is the last but one.
       const size_t before = 4 + definition.vary.size() + 2;
-      for (size_t i = before; i + 1 < RunsColumns(definition).size(); ++i) f.push_back("");
+      for (size_t i = before; i + 2 < RunsColumns(definition).size(); ++i) f.push_back("");
       f.push_back(scenario ? Num(sim::DispersedCdScale(scenario->sim)) : std::string());
+      f.push_back("");
     } else {
       const estimate::Report& r = *report;
       estimate_time_s = result->run_time_s;
@@ -377,6 +380,7 @@ std::string RunCampaignJob(const CampaignDefinition& definition, long long job) 
       f.push_back(r.crlb_correlated_cep50_km > 0.0 ? Num(r.crlb_correlated_cep50_km) : std::string());
       f.push_back(r.crlb_position_sigma_m > 0.0 ? Num(r.crlb_position_sigma_m) : std::string());
       f.push_back(Num(r.truth_cd_scale));
+      f.push_back(r.crlb_with_pose_cep50_km > 0.0 ? Num(r.crlb_with_pose_cep50_km) : std::string());
     }
     f.push_back(Num(run_time_s, 6));
     f.push_back(Num(estimate_time_s, 6));
@@ -498,10 +502,11 @@ std::vector<SummaryRow> Summarize(const CampaignDefinition& definition, const st
   const size_t c_comb = t.Column("combination"), c_method = t.Column("method"), c_conv = t.Column("converged"),
                c_err = t.Column("impact_error_km"), c_nees = t.Column("nees"), c_in90 = t.Column("inside_90"),
                c_cep = t.Column("cep50_km"), c_crlb = t.Column("crlb_cep50_km"),
-               c_pos = t.Column("position_error_m"), c_crlb_pos = t.Column("crlb_position_sigma_m");
+               c_pos = t.Column("position_error_m"), c_crlb_pos = t.Column("crlb_position_sigma_m"),
+               c_crlb_pose = t.Column("crlb_with_pose_cep50_km");
   struct Sample {
     long long runs = 0, failures = 0, inside = 0;
-    std::vector<double> err, nees, cep, crlb, ratio, crlb_pos;
+    std::vector<double> err, nees, cep, crlb, ratio, crlb_pos, crlb_pose, ratio_pose;
     double pos_sum2 = 0.0;
     long long pos_n = 0;
   };
@@ -516,6 +521,7 @@ std::vector<SummaryRow> Summarize(const CampaignDefinition& definition, const st
       ++s.failures;
       s.err.push_back(std::numeric_limits<double>::infinity());
       s.ratio.push_back(std::numeric_limits<double>::infinity());
+      s.ratio_pose.push_back(std::numeric_limits<double>::infinity());
       continue;
     }
     const double err = t.Number(r, c_err, true), nees = t.Number(r, c_nees, true),
@@ -532,6 +538,11 @@ std::vector<SummaryRow> Summarize(const CampaignDefinition& definition, const st
       ++s.pos_n;
     }
     if (std::isfinite(crlb_pos)) s.crlb_pos.push_back(crlb_pos);
+    const double crlb_pose = t.Number(r, c_crlb_pose, true);
+    if (std::isfinite(crlb_pose)) {
+      s.crlb_pose.push_back(crlb_pose);
+      if (std::isfinite(err) && crlb_pose > 0.0) s.ratio_pose.push_back(err / crlb_pose);
+    }
   }
   std::vector<SummaryRow> rows;
   for (long long c = 0; c < definition.NumCombinations(); ++c) {
@@ -562,6 +573,11 @@ std::vector<SummaryRow> Summarize(const CampaignDefinition& definition, const st
       row.median_ratio_to_crlb = Quantile(s.ratio, 0.5);
       row.rms_position_error_m = s.pos_n > 0 ? std::sqrt(s.pos_sum2 / static_cast<double>(s.pos_n)) : nan;
       row.median_crlb_position_sigma_m = Quantile(s.crlb_pos, 0.5);
+      row.median_crlb_with_pose_cep50_km = Quantile(s.crlb_pose, 0.5);
+      // Only with pose errors in every converged run (else failures alone
+      // would make the median).
+      row.median_ratio_to_crlb_with_pose =
+          s.crlb_pose.empty() ? std::nan("") : Quantile(s.ratio_pose, 0.5);
       rows.push_back(row);
     }
   }
@@ -574,7 +590,8 @@ std::string SummaryCsv(const CampaignDefinition& definition, const std::vector<S
   for (const char* name : {"runs", "failures", "median_impact_error_km", "p90_impact_error_km", "mean_nees",
                            "nees_lo95", "nees_hi95", "nees_consistent", "coverage_90", "median_cep50_km",
                            "median_crlb_cep50_km", "median_ratio_to_crlb", "rms_position_error_m",
-                           "median_crlb_position_sigma_m"}) {
+                           "median_crlb_position_sigma_m", "median_crlb_with_pose_cep50_km",
+                           "median_ratio_to_crlb_with_pose"}) {
     header.push_back(name);
   }
   std::string text = Join(header, ",") + "\n";
@@ -589,7 +606,8 @@ std::string SummaryCsv(const CampaignDefinition& definition, const std::vector<S
     }
     f.push_back(std::isfinite(r.mean_nees) ? (r.nees_consistent ? "1" : "0") : "");
     for (double x : {r.coverage_90, r.median_cep50_km, r.median_crlb_cep50_km, r.median_ratio_to_crlb,
-                     r.rms_position_error_m, r.median_crlb_position_sigma_m}) {
+                     r.rms_position_error_m, r.median_crlb_position_sigma_m,
+                     r.median_crlb_with_pose_cep50_km, r.median_ratio_to_crlb_with_pose}) {
       f.push_back(Num(x));
     }
     text += Join(f, ",") + "\n";

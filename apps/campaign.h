@@ -144,6 +144,9 @@ struct SummaryRow {
   // Position at the epoch: the RMS of the error norm over the converged
   // runs and the median bound on it (runs.csv crlb_position_sigma_m).
   double rms_position_error_m = 0.0, median_crlb_position_sigma_m = 0.0;
+  // Median of crlb_with_pose_cep50_km (NaN when no run has pose knowledge
+  // errors) and the median error over it.
+  double median_crlb_with_pose_cep50_km = 0.0, median_ratio_to_crlb_with_pose = 0.0;
 };
 // From runs.csv text (statistics over the converged rows of each
 // combination and method; NaN where there are none).

@@ -113,6 +113,28 @@ std::string EstimateYaml(const EstimationResult& result) {
       out << YAML::EndSeq;
     }
     out << YAML::EndMap;
+    // The cameras' pose knowledge the covariance considers
+    // (estimate/consider.h): its sigmas and what it adds to the position
+    // sigma at the epoch (rms over the three axes).
+    bool considered = false;
+    for (const CameraKnowledge& k : result.knowledge) considered = considered || !k.IsExact();
+    out << YAML::Key << "pose_knowledge" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "considered" << YAML::Value << considered;
+    if (considered) {
+      out << YAML::Key << "cameras" << YAML::Value << YAML::BeginSeq;
+      for (size_t c = 0; c < result.knowledge.size() && c < result.model.cameras.size(); ++c) {
+        out << YAML::Flow << YAML::BeginMap << YAML::Key << "id" << YAML::Value << result.model.cameras[c].id
+            << YAML::Key << "pointing_sigma_urad" << YAML::Value << result.knowledge[c].pointing_sigma_rad * 1e6
+            << YAML::Key << "position_sigma_m" << YAML::Value << result.knowledge[c].position_sigma_m
+            << YAML::EndMap;
+      }
+      out << YAML::EndSeq;
+      out << YAML::Key << "added_position_sigma_m" << YAML::Value
+          << std::sqrt(std::max(0.0, e.consider_covariance.topLeftCorner<3, 3>().trace() / 3.0));
+      out << YAML::Key << "added_velocity_sigma_mps" << YAML::Value
+          << std::sqrt(std::max(0.0, e.consider_covariance.block<3, 3>(3, 3).trace() / 3.0));
+    }
+    out << YAML::EndMap;
     const ImpactPrediction& p = result.impact;
     const double k90 = std::sqrt(ChiSquareQuantile(2.0, 0.9));
     out << YAML::Key << "impact" << YAML::Value << YAML::BeginMap;
@@ -289,6 +311,9 @@ std::string ReportYaml(const Report& r) {
   out << YAML::Key << "velocity_sigma_mps" << YAML::Value << r.crlb_velocity_sigma_mps;
   if (r.crlb_correlated_cep50_km > 0.0) {
     out << YAML::Key << "correlated_model_cep50_km" << YAML::Value << r.crlb_correlated_cep50_km;
+  }
+  if (r.crlb_with_pose_cep50_km > 0.0) {
+    out << YAML::Key << "with_pose_knowledge_cep50_km" << YAML::Value << r.crlb_with_pose_cep50_km;
   }
   if (r.usable && r.crlb_cep50_km > 0.0) {
     out << YAML::Key << "impact_error_over_cep50" << YAML::Value << r.impact_error_km / r.crlb_cep50_km;

@@ -51,7 +51,9 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
   result.method = method;
   result.burnout = burnout;
   result.window = config.window.ToString();
-  result.model.cameras = cameras;
+  // The pose the estimator is told: the true one plus the seed's knowledge
+  // errors (sim::KnownCameras; the same as `cameras` when they are exact).
+  result.model.cameras = sim::KnownCameras(scenario, cameras);
   result.model.dynamics = MakeDynamics(config, scenario);
   result.model.los = MakeLosOptions(config, scenario);
   result.model.epoch_s = burnout.t_s + config.burnout_margin_s;
@@ -84,7 +86,8 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
       // terminal phase starts, which they do as well as all of them, and the
       // triangulation still finds instants both cameras see.
       constexpr double kPilotStepS = 0.35;
-      const std::vector<Observation> all = SelectObservations(tracks, cameras, epoch, epoch + kPilotSpanS);
+      const std::vector<Observation> all =
+          SelectObservations(tracks, result.model.cameras, epoch, epoch + kPilotSpanS);
       std::vector<Observation> sparse;
       std::vector<double> last(cameras.size(), -std::numeric_limits<double>::infinity());
       for (const Observation& o : all) {
@@ -107,11 +110,30 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
       break;
     }
   }
-  const std::vector<Observation> observations = SelectObservations(tracks, cameras, begin, end);
+  const std::vector<Observation> observations = SelectObservations(tracks, result.model.cameras, begin, end);
   result.window_begin_s = begin;
   result.window_end_s = observations.empty() ? begin : std::min(end, observations.back().t_s);
   result.estimate = fit(observations, pilot_state ? &*pilot_state : nullptr);
   if (result.estimate.summary.IsUsable()) {
+    // The pose errors the fit cannot see, in its covariance.
+    std::vector<CameraKnowledge>& knowledge = result.knowledge;
+    knowledge.clear();
+    for (const sim::SatelliteCamera& camera : result.model.cameras) {
+      CameraKnowledge k;
+      for (const sim::SatelliteConfig& sat : scenario.satellites) {
+        if (sat.id != camera.id) continue;
+        k.pointing_sigma_rad = sat.knowledge.pointing_sigma_rad;
+        k.position_sigma_m = sat.knowledge.position_sigma_m;
+      }
+      knowledge.push_back(k);
+    }
+    TrajectoryEstimate& e = result.estimate;
+    const bool fits_drag = result.model.dynamics.drag.enabled && config.solver.drag_log_sigma > 0.0;
+    e.consider_covariance = ConsiderCovariance(e.observations, result.model, e.state, e.log_drag_factor,
+                                               fits_drag ? config.solver.drag_log_sigma : 0.0,
+                                               e.error_model, knowledge);
+    e.full_covariance += e.consider_covariance;
+    e.covariance = e.full_covariance.topLeftCorner<6, 6>();
     result.impact = PredictImpact(epoch, result.estimate.state, result.estimate.log_drag_factor,
                                   result.estimate.full_covariance, result.model.dynamics);
   }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/detection.h"
+#include "estimate/consider.h"
 #include "estimate/estimation_config.h"
 #include "estimate/impact.h"
 #include "estimate/trajectory_estimator.h"
@@ -32,6 +33,9 @@ struct EstimationResult {
   BurnoutEstimate burnout;
   ProblemModel model;
   double drag_log_sigma = 0.0;  // prior sigma of ln(drag factor); 0: drag taken as exact
+  // Per camera of the model, the pose knowledge the covariance considers
+  // (the scenario's satellites[].knowledge).
+  std::vector<CameraKnowledge> knowledge;
   TrajectoryEstimate estimate;
   ImpactPrediction impact;
   double run_time_s = 0.0;  // tracks -> estimate + impact

@@ -88,6 +88,9 @@ struct TrajectoryEstimate {
   // The covariance the white-noise model alone would give (equal to
   // full_covariance when the error model is white), for comparison.
   Matrix7d white_covariance = Matrix7d::Zero();
+  // What the errors of the cameras' pose add (estimate/consider.h); already
+  // included in covariance and full_covariance. Zero when the pose is exact.
+  Matrix7d consider_covariance = Matrix7d::Zero();
   ErrorModel error_model;  // as used by the fit (white: empty)
   EstimateSummary summary;
   std::vector<Observation> observations;  // as fitted (the paper method: smoothed pixels)

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "sim/scenario.h"
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <set>
 
@@ -133,6 +135,13 @@ Scenario ParseScenario(const ConfigReader& root) {
     // Below 100 km a satellite would be inside the atmosphere (or the ground).
     sat.position = ReadGeodetic(r, 100e3, 1e9);
     sat.camera = ReadCamera(r.Map("camera"));
+    if (const auto k = r.OptionalMap("knowledge")) {
+      // Up to 1 mrad (37 px) and 100 km: beyond, the linear consider
+      // covariance would not describe the error.
+      sat.knowledge.pointing_sigma_rad = k->NumberOr("pointing_sigma_urad", 0.0, 0.0, 1000.0) * 1e-6;
+      sat.knowledge.position_sigma_m = k->NumberOr("position_sigma_m", 0.0, 0.0, 1e5);
+      k->RejectUnknownKeys();
+    }
     r.RejectUnknownKeys();
     s.satellites.push_back(std::move(sat));
   }
@@ -145,6 +154,51 @@ double DispersedCdScale(const Scenario& scenario) {
   // renderer's (which mix the seed with a camera id and a small stream id).
   constexpr std::uint64_t kCdStream = 0x43445F6469737031ull;  // "CD_disp1"
   return std::exp(scenario.vehicle.cd_dispersion_log_sigma * NormalFromSeed(scenario.seed, kCdStream));
+}
+
+PoseError DrawPoseError(const Scenario& scenario, size_t index) {
+  IRTRACK_CHECK(index < scenario.satellites.size()) << "satellite " << index;
+  const PoseKnowledge& k = scenario.satellites[index].knowledge;
+  PoseError e;
+  // Streams of their own ("POSEknw" + satellite and axis), independent of
+  // the C_D draw and of the renderer's keys.
+  constexpr std::uint64_t kPoseStream = 0x504F53456B6E7700ull;
+  for (int axis = 0; axis < 3; ++axis) {
+    const std::uint64_t base = kPoseStream + 8 * static_cast<std::uint64_t>(index);
+    if (k.pointing_sigma_rad > 0.0) {
+      e.rotation_rad[axis] = k.pointing_sigma_rad * NormalFromSeed(scenario.seed, base + axis);
+    }
+    if (k.position_sigma_m > 0.0) {
+      e.position_m[axis] = k.position_sigma_m * NormalFromSeed(scenario.seed, base + 4 + axis);
+    }
+  }
+  return e;
+}
+
+SatelliteCamera WithPoseError(const SatelliteCamera& camera, const PoseError& error) {
+  SatelliteCamera known = camera;
+  const double angle = error.rotation_rad.norm();
+  if (angle > 0.0) {
+    known.cam_from_ecef =
+        Eigen::AngleAxisd(angle, error.rotation_rad / angle).toRotationMatrix() * camera.cam_from_ecef;
+  }
+  known.position_ecef = camera.position_ecef + error.position_m;
+  return known;
+}
+
+std::vector<SatelliteCamera> KnownCameras(const Scenario& scenario,
+                                          const std::vector<SatelliteCamera>& cameras) {
+  std::vector<SatelliteCamera> known;
+  for (const SatelliteCamera& camera : cameras) {
+    size_t index = scenario.satellites.size();
+    for (size_t i = 0; i < scenario.satellites.size(); ++i) {
+      if (scenario.satellites[i].id == camera.id) index = i;
+    }
+    known.push_back(index < scenario.satellites.size()
+                        ? WithPoseError(camera, DrawPoseError(scenario, index))
+                        : camera);
+  }
+  return known;
 }
 
 VehicleConfig TruthVehicle(const Scenario& scenario) {

@@ -24,7 +24,17 @@
 //                           pointing: {mode: look_at, latitude_deg,
 //                                      longitude_deg, altitude_m}
 //                                   | {mode: pan_tilt, pan_deg, tilt_deg}
-//                                   | {mode: track_center}}}
+//                                   | {mode: track_center}},
+//                  knowledge: {pointing_sigma_urad, position_sigma_m}}
+//                                                          (optional, 0)
+//
+// knowledge: how well the estimator knows the satellite's camera pose. The
+// truth (the rendered frames) uses the exact pose; each seed draws a
+// constant attitude error (a rotation of pointing_sigma_urad per camera
+// axis: two tilts and the roll about the boresight) and a constant position
+// error (position_sigma_m per ECEF axis), and the estimator fits with the
+// pose plus those errors (KnownCameras), taking the sigmas as consider
+// parameters in its covariance (estimate/consider.h).
 #pragma once
 
 #include <cstdint>
@@ -56,10 +66,18 @@ struct CameraConfig {
   PointingConfig pointing;
 };
 
+// 1-sigma knowledge errors of a satellite's camera pose (per axis).
+struct PoseKnowledge {
+  double pointing_sigma_rad = 0.0;  // [rad] about each camera axis
+  double position_sigma_m = 0.0;    // [m] along each ECEF axis
+  bool IsExact() const { return pointing_sigma_rad == 0.0 && position_sigma_m == 0.0; }
+};
+
 struct SatelliteConfig {
   std::string id;
   Geodetic position;
   CameraConfig camera;
+  PoseKnowledge knowledge;
 };
 
 struct Scenario {
@@ -96,6 +114,25 @@ VehicleConfig TruthVehicle(const Scenario& scenario);
 
 // Flies TruthVehicle(scenario).
 TruthTrajectory SimulateScenario(const Scenario& scenario);
+
+// The pose errors a seed draws for satellite `index` (zero where its
+// sigmas are): a rotation vector in camera axes [rad] and an ECEF offset
+// [m], each a pure function of (seed, index, axis).
+struct PoseError {
+  Eigen::Vector3d rotation_rad = Eigen::Vector3d::Zero();
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+};
+PoseError DrawPoseError(const Scenario& scenario, size_t index);
+
+// `camera` as an estimator that knows its pose with `error` sees it:
+// cam_from_ecef rotated by exp([error.rotation]x) in the camera frame, the
+// position offset by error.position_m.
+SatelliteCamera WithPoseError(const SatelliteCamera& camera, const PoseError& error);
+
+// The cameras (as BuildCameras gives them, in the scenario's satellite
+// order) with each seed's pose errors: what the estimator is told.
+std::vector<SatelliteCamera> KnownCameras(const Scenario& scenario,
+                                          const std::vector<SatelliteCamera>& cameras);
 
 // Apparent image position of the truth in one camera at frame k.
 struct TrackPoint {

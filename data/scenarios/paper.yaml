@@ -50,6 +50,10 @@ satellites:
     latitude_deg: 0.0
     longitude_deg: 4.0
     altitude_m: 36000000.0
+    # How well the estimator knows this camera's pose, 1 sigma per axis (a
+    # constant error each seed draws; 0: exact, as the paper assumes).
+    # Trade: --vary 'satellites[*].knowledge.pointing_sigma_urad=0,1,3,10'.
+    knowledge: {pointing_sigma_urad: 0.0, position_sigma_m: 0.0}
     camera:
       width_px: 1280
       height_px: 960
@@ -63,6 +67,10 @@ satellites:
     latitude_deg: 0.0
     longitude_deg: 0.0
     altitude_m: 36000000.0
+    # How well the estimator knows this camera's pose, 1 sigma per axis (a
+    # constant error each seed draws; 0: exact, as the paper assumes).
+    # Trade: --vary 'satellites[*].knowledge.pointing_sigma_urad=0,1,3,10'.
+    knowledge: {pointing_sigma_urad: 0.0, position_sigma_m: 0.0}
     camera:
       width_px: 1280
       height_px: 960

@@ -53,6 +53,12 @@ Report MakeReport(const sim::TruthTrajectory& truth, const EstimationResult& res
       r.crlb_cep50_km = at_truth.ellipse.cep50_m / 1e3;
       r.crlb_cep90_km = at_truth.ellipse.cep90_m / 1e3;
     }
+    if (!result.estimate.consider_covariance.isZero()) {
+      const ImpactPrediction with_pose = PredictImpact(result.model.epoch_s, x_true, 0.0,
+                                                       crlb + result.estimate.consider_covariance,
+                                                       result.model.dynamics);
+      if (with_pose.valid) r.crlb_with_pose_cep50_km = with_pose.ellipse.cep50_m / 1e3;
+    }
     const ErrorModel& error_model = result.estimate.error_model;
     if (!error_model.IsWhite() && error_model.cameras.size() == result.model.cameras.size()) {
       const Matrix7d colored =
@@ -125,6 +131,8 @@ std::string ReportTable(const std::vector<Report>& reports, bool with_paper_colu
   add("CRLB CEP50 [km]", [](const Report& r) { return Cell(r.crlb_cep50_km, 3); }, "-");
   add("error / CRLB CEP50", [](const Report& r) {
     return r.crlb_cep50_km > 0 ? Cell(r.impact_error_km / r.crlb_cep50_km, 2) : std::string("-"); }, "-");
+  add("CRLB CEP50 + pose knowledge [km]", [](const Report& r) {
+    return r.crlb_with_pose_cep50_km > 0 ? Cell(r.crlb_with_pose_cep50_km, 3) : std::string("-"); }, "-");
   add("CRLB CEP50, correlated model [km]", [](const Report& r) {
     return r.crlb_correlated_cep50_km > 0 ? Cell(r.crlb_correlated_cep50_km, 3) : std::string("-"); }, "-");
   add("state NEES (6 dof)", [](const Report& r) { return Cell(r.nees, 2); }, "-");

@@ -148,8 +148,8 @@ std::string PartialLine(const CampaignDefinition& d, long long c, long long r, c
     f[f.size() - rest + 4] = inside ? "1" : "0";   // inside_90
     f[f.size() - rest + 5] = num(nees);            // nees
     f[f.size() - rest + 6] = num(10 * err_km);     // position_error_m
-    f[f.size() - 4] = num(5 * crlb);               // crlb_position_sigma_m
-    f[f.size() - 3] = "1";                         // truth_cd_scale
+    f[f.size() - 5] = num(5 * crlb);               // crlb_position_sigma_m
+    f[f.size() - 4] = "1";                         // truth_cd_scale
   }
   f[f.size() - 2] = "12.5";
   std::string line;
@@ -255,8 +255,9 @@ TEST(Summarize, StatisticsPerCombinationAndMethod) {
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "combination,method,render.optics.psf_sigma_px,runs,failures,median_impact_error_km,"
             "p90_impact_error_km,mean_nees,nees_lo95,nees_hi95,nees_consistent,coverage_90,median_cep50_km,"
-            "median_crlb_cep50_km,median_ratio_to_crlb,rms_position_error_m,median_crlb_position_sigma_m");
-  EXPECT_NE(csv.find("\n1,subpixel,1.0,3,3,inf,inf,,,,,,,,inf,,\n"), std::string::npos) << csv;
+            "median_crlb_cep50_km,median_ratio_to_crlb,rms_position_error_m,median_crlb_position_sigma_m,"
+            "median_crlb_with_pose_cep50_km,median_ratio_to_crlb_with_pose");
+  EXPECT_NE(csv.find("\n1,subpixel,1.0,3,3,inf,inf,,,,,,,,inf,,,,\n"), std::string::npos) << csv;
   EXPECT_NE(SummaryTable(d, rows).find("render.optics.psf_sigma_px"), std::string::npos);
 }
 

@@ -5,3 +5,4 @@ irtrack_add_test(NAME estimate/cost_functions_test SRCS cost_functions_test.cc D
 irtrack_add_test(NAME estimate/impact_test SRCS impact_test.cc DEPS irtrack_estimate irtrack_apps)
 irtrack_add_test(NAME estimate/trajectory_estimator_test SRCS trajectory_estimator_test.cc
   DEPS irtrack_estimate irtrack_apps)
+irtrack_add_test(NAME estimate/consider_test SRCS consider_test.cc DEPS irtrack_estimate irtrack_apps)

@@ -272,3 +272,91 @@ TEST(DispersedCdScale, ChangesTheTruthsDescentButNotTheParsedVehicle) {
 
 }  // namespace
 }  // namespace irtrack::sim
+
+namespace irtrack::sim {
+namespace {
+
+// paper.yaml's first `knowledge:` line replaced by `to`.
+std::string WithFirstKnowledge(const std::string& to) {
+  std::string text = PaperText();
+  const std::string from = "knowledge: {pointing_sigma_urad: 0.0, position_sigma_m: 0.0}";
+  const size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << "paper.yaml has no knowledge line";
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+TEST(PoseKnowledge, ExactInThePaperScenarioAndKnownCamerasAreTheTrueOnes) {
+  const Scenario& s = PaperScenario();
+  ASSERT_EQ(s.satellites.size(), 2u);
+  for (const SatelliteConfig& sat : s.satellites) EXPECT_TRUE(sat.knowledge.IsExact()) << sat.id;
+  const std::vector<SatelliteCamera> known = KnownCameras(s, PaperCameras());
+  ASSERT_EQ(known.size(), PaperCameras().size());
+  for (size_t c = 0; c < known.size(); ++c) {
+    EXPECT_EQ(known[c].cam_from_ecef, PaperCameras()[c].cam_from_ecef);
+    EXPECT_EQ(known[c].position_ecef, PaperCameras()[c].position_ecef);
+  }
+}
+
+TEST(PoseKnowledge, ParsedInMicroradiansAndCheckedByKey) {
+  const Scenario s = ParseScenario(ConfigReader::FromString(
+      WithFirstKnowledge("knowledge: {pointing_sigma_urad: 2.5, position_sigma_m: 40.0}"), "edited.yaml"));
+  EXPECT_DOUBLE_EQ(s.satellites[0].knowledge.pointing_sigma_rad, 2.5e-6);
+  EXPECT_EQ(s.satellites[0].knowledge.position_sigma_m, 40.0);
+  EXPECT_TRUE(s.satellites[1].knowledge.IsExact());
+  EXPECT_THAT(ParseError(WithFirstKnowledge("knowledge: {pointing_sigma_urad: -1.0}")),
+              HasSubstr("pointing_sigma_urad"));
+  EXPECT_THAT(ParseError(WithFirstKnowledge("knowledge: {pointing_sigma_urad: 1.0, bias_m: 3}")),
+              HasSubstr("bias_m: unknown key"));
+}
+
+// Each seed draws a constant error per satellite and axis with the
+// configured sigma; the same seed draws the same; a satellite with exact
+// knowledge draws nothing.
+TEST(PoseKnowledge, DrawsAreSeededPerSatelliteWithTheirSigmas) {
+  Scenario s = PaperScenario();
+  s.satellites[0].knowledge.pointing_sigma_rad = 3e-6;
+  s.satellites[0].knowledge.position_sigma_m = 50.0;
+  const PoseError first = DrawPoseError(s, 0);
+  EXPECT_EQ(DrawPoseError(s, 0).rotation_rad, first.rotation_rad);
+  EXPECT_EQ(DrawPoseError(s, 1).rotation_rad, Eigen::Vector3d::Zero());
+  EXPECT_EQ(DrawPoseError(s, 1).position_m, Eigen::Vector3d::Zero());
+  const int n = 3000;
+  Eigen::Vector3d r2 = Eigen::Vector3d::Zero(), p2 = Eigen::Vector3d::Zero();
+  double cross = 0.0;
+  for (int k = 0; k < n; ++k) {
+    s.seed = 777 + k;
+    const PoseError e = DrawPoseError(s, 0);
+    r2 += e.rotation_rad.cwiseAbs2();
+    p2 += e.position_m.cwiseAbs2();
+    cross += e.rotation_rad.x() / 3e-6 * e.position_m.x() / 50.0;
+  }
+  for (int axis = 0; axis < 3; ++axis) {
+    EXPECT_NEAR(std::sqrt(r2[axis] / n), 3e-6, 4.0 * 3e-6 / std::sqrt(2.0 * n)) << "axis " << axis;
+    EXPECT_NEAR(std::sqrt(p2[axis] / n), 50.0, 4.0 * 50.0 / std::sqrt(2.0 * n)) << "axis " << axis;
+  }
+  EXPECT_NEAR(cross / n, 0.0, 4.0 / std::sqrt(n)) << "rotation and position draws are independent";
+}
+
+// A tilt of the camera frame moves the image of a fixed direction by the
+// focal length times the angle; a position error moves it by the
+// cross-range offset over the range.
+TEST(PoseKnowledge, WithPoseErrorMovesTheImageByTheAngle) {
+  const SatelliteCamera& camera = PaperCameras()[0];
+  const Eigen::Vector3d direction = camera.DirectionFromPixel(Eigen::Vector2d(700.0, 400.0));
+  PoseError tilt;
+  tilt.rotation_rad = Eigen::Vector3d(0.0, 4e-6, 0.0);
+  const Eigen::Vector2d moved = *WithPoseError(camera, tilt).PixelFromDirection(direction);
+  const Eigen::Vector2d shift = moved - Eigen::Vector2d(700.0, 400.0);
+  PrintFigure("image shift of a 4 urad tilt about the camera y axis", shift.norm(), "px");
+  EXPECT_NEAR(shift.norm(), camera.intrinsics[0] * 4e-6, 0.01 * camera.intrinsics[0] * 4e-6);
+  EXPECT_GT(std::abs(shift.x()), 100.0 * std::abs(shift.y())) << "a y tilt moves the image along u";
+  PoseError offset;
+  offset.position_m = Eigen::Vector3d(0.0, 0.0, 1000.0);
+  const SatelliteCamera shifted = WithPoseError(camera, offset);
+  EXPECT_EQ(shifted.cam_from_ecef, camera.cam_from_ecef);
+  EXPECT_EQ(shifted.position_ecef - camera.position_ecef, Eigen::Vector3d(0.0, 0.0, 1000.0));
+}
+
+}  // namespace
+}  // namespace irtrack::sim
