@@ -119,7 +119,8 @@ estimate::Report EvaluateStoredEstimate(const DatasetInputs& in, const fs::path&
   result.window_end_s = stored.window_end_s;
   result.burnout = stored.burnout;
   result.run_time_s = stored.estimate_time_s;
-  result.model.cameras = in.cameras;
+  // The pose the estimate was made with (the seed's knowledge errors).
+  result.model.cameras = sim::KnownCameras(in.scenario.sim, in.cameras);
   result.model.dynamics = estimate::MakeDynamics(in.scenario.estimate, in.scenario.sim);
   result.model.los = estimate::MakeLosOptions(in.scenario.estimate, in.scenario.sim);
   result.model.epoch_s = stored.epoch_s;
@@ -134,6 +135,7 @@ estimate::Report EvaluateStoredEstimate(const DatasetInputs& in, const fs::path&
     result.estimate.full_covariance = stored.full_covariance;
     result.estimate.white_covariance = stored.white_covariance;
     result.estimate.error_model = stored.error_model;
+    result.estimate.consider_covariance = stored.consider_covariance;
     result.estimate.summary.rms_residual_px = stored.rms_residual_px;
     result.estimate.summary.rms_normalized = stored.rms_normalized;
     result.impact = estimate::PredictImpact(stored.epoch_s, stored.state, stored.log_drag_factor,

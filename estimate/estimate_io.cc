@@ -133,6 +133,13 @@ std::string EstimateYaml(const EstimationResult& result) {
           << std::sqrt(std::max(0.0, e.consider_covariance.topLeftCorner<3, 3>().trace() / 3.0));
       out << YAML::Key << "added_velocity_sigma_mps" << YAML::Value
           << std::sqrt(std::max(0.0, e.consider_covariance.block<3, 3>(3, 3).trace() / 3.0));
+      // Included in covariance and full_covariance already.
+      out << YAML::Key << "consider_covariance" << YAML::Value << YAML::BeginSeq;
+      for (int i = 0; i < 7; ++i) {
+        const Eigen::Matrix<double, 1, 7> row = e.consider_covariance.row(i);
+        EmitSeq(out, row.data(), 7);
+      }
+      out << YAML::EndSeq;
     }
     out << YAML::EndMap;
     const ImpactPrediction& p = result.impact;
@@ -220,6 +227,16 @@ StoredEstimate ReadEstimateYaml(const fs::path& path) {
     }
   }
   s.white_covariance = s.full_covariance;
+  if (const auto pk = r.OptionalMap("pose_knowledge")) {
+    const YAML::Node c = pk->node()["consider_covariance"];
+    if (c) {
+      if (!c.IsSequence() || c.size() != 7) pk->Fail("consider_covariance", "must be 7 rows of 7 numbers");
+      for (int i = 0; i < 7; ++i) {
+        if (!c[i].IsSequence() || c[i].size() != 7) pk->Fail("consider_covariance", "must be 7 rows of 7 numbers");
+        for (int j = 0; j < 7; ++j) s.consider_covariance(i, j) = c[i][j].as<double>();
+      }
+    }
+  }
   if (const auto em = r.OptionalMap("error_model")) {
     if (em->Choice("kind", {"white", "gauss_markov"}) == "gauss_markov") {
       s.error_model.normal_point_s = em->NumberOr("normal_point_s", 0.0, 0.0, 3600.0);

@@ -38,6 +38,8 @@ struct StoredEstimate {
   Eigen::Matrix<double, 7, 7> full_covariance = Eigen::Matrix<double, 7, 7>::Zero();
   Eigen::Matrix<double, 7, 7> white_covariance = Eigen::Matrix<double, 7, 7>::Zero();
   ErrorModel error_model;  // cameras in the order of the file (as cameras.yaml)
+  // pose_knowledge.consider_covariance (zero when the pose was exact).
+  Eigen::Matrix<double, 7, 7> consider_covariance = Eigen::Matrix<double, 7, 7>::Zero();
   double rms_residual_px = 0.0;
   double rms_normalized = 0.0;
   double estimate_time_s = 0.0;
