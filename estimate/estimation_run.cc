@@ -129,11 +129,17 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
     }
     TrajectoryEstimate& e = result.estimate;
     const bool fits_drag = result.model.dynamics.drag.enabled && config.solver.drag_log_sigma > 0.0;
-    e.consider_covariance = ConsiderCovariance(e.observations, result.model, e.state, e.log_drag_factor,
-                                               fits_drag ? config.solver.drag_log_sigma : 0.0,
-                                               e.error_model, knowledge);
+    try {
+      e.consider_covariance = ConsiderCovariance(e.observations, result.model, e.state, e.log_drag_factor,
+                                                 fits_drag ? config.solver.drag_log_sigma : 0.0,
+                                                 e.error_model, knowledge);
+    } catch (const RuntimeFailure& failure) {
+      e.summary.failure = std::string("pose-knowledge covariance: ") + failure.what();
+    }
     e.full_covariance += e.consider_covariance;
     e.covariance = e.full_covariance.topLeftCorner<6, 6>();
+  }
+  if (result.estimate.summary.IsUsable()) {
     result.impact = PredictImpact(epoch, result.estimate.state, result.estimate.log_drag_factor,
                                   result.estimate.full_covariance, result.model.dynamics);
   }
