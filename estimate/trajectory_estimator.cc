@@ -4,10 +4,12 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
+#include <memory>
 #include <optional>
 #include <cmath>
 #include <sstream>
 
+#include "core/config_reader.h"
 #include "core/error.h"
 
 namespace irtrack::estimate {
@@ -144,19 +146,6 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
   double q = 0.0;
   const bool fit_drag = model.dynamics.drag.enabled && options.drag_log_sigma > 0.0;
   TrajectoryCache cache(&model, &parameterization, Times(observations), p, &q);
-  ceres::Problem::Options problem_options;
-  problem_options.evaluation_callback = &cache;
-  ceres::Problem problem(problem_options);
-  for (size_t i = 0; i < observations.size(); ++i) {
-    ceres::LossFunction* loss =
-        robust && options.robust_loss_sigma > 0.0 ? new ceres::HuberLoss(options.robust_loss_sigma) : nullptr;
-    problem.AddResidualBlock(new PixelResidual(&model, &cache, i, observations[i]), loss, p, &q);
-  }
-  if (fit_drag) {
-    problem.AddResidualBlock(new DragPriorResidual(options.drag_log_sigma), nullptr, &q);
-  } else {
-    problem.SetParameterBlockConstant(&q);
-  }
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_QR;
   solver_options.max_num_iterations = options.max_iterations;
@@ -165,11 +154,68 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
   solver_options.parameter_tolerance = options.parameter_tolerance;
   solver_options.num_threads = options.num_threads;
   solver_options.logging_type = ceres::SILENT;
+  // One solve from the current (p, q) with a Huber threshold of `threshold`
+  // sigmas (0: plain least squares); `scale` gets the robust spread of the
+  // whitened residuals at its solution (1.4826 x their median |value|).
+  // The last solve's problem: the covariance below is computed on it.
+  std::unique_ptr<ceres::Problem> problem;
+  auto solve = [&](double threshold, ceres::Solver::Summary* summary, double* scale) {
+    ceres::Problem::Options problem_options;
+    problem_options.evaluation_callback = &cache;
+    problem = std::make_unique<ceres::Problem>(problem_options);
+    for (size_t i = 0; i < observations.size(); ++i) {
+      ceres::LossFunction* loss = threshold > 0.0 ? new ceres::HuberLoss(threshold) : nullptr;
+      problem->AddResidualBlock(new PixelResidual(&model, &cache, i, observations[i]), loss, p, &q);
+    }
+    if (fit_drag) {
+      problem->AddResidualBlock(new DragPriorResidual(options.drag_log_sigma), nullptr, &q);
+    } else {
+      problem->SetParameterBlockConstant(&q);
+    }
+    ceres::Solve(solver_options, problem.get(), summary);
+    *scale = 1.0;
+    if (summary->IsSolutionUsable() && threshold > 0.0) {
+      ceres::Problem::EvaluateOptions evaluate;
+      evaluate.apply_loss_function = false;
+      std::vector<double> residuals;
+      double cost = 0.0;
+      if (problem->Evaluate(evaluate, &cost, &residuals, nullptr, nullptr) && !residuals.empty()) {
+        if (fit_drag) residuals.pop_back();  // the prior's
+        for (double& r : residuals) r = std::fabs(r);
+        auto mid = residuals.begin() + static_cast<std::ptrdiff_t>(residuals.size() / 2);
+        std::nth_element(residuals.begin(), mid, residuals.end());
+        *scale = 1.482602218505602 * *mid;
+      }
+    }
+  };
+  const double threshold = robust ? std::max(0.0, options.robust_loss_sigma) : 0.0;
   ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
+  double residual_scale = 1.0;
+  solve(threshold, &summary, &residual_scale);
+  // The Huber threshold is in the detector's sigmas. When the residuals are
+  // several times wider than those say over the whole arc (a systematic
+  // error: a pose the estimator knows only to some urad, an unmodelled
+  // force), nearly every observation sits in the loss's linear part, the
+  // fit becomes a slow L1 fit (no convergence in 100 iterations on a 10 urad
+  // pose error), and no observation is an outlier any more. The threshold
+  // then follows the residuals' own robust spread, and the fit goes on from
+  // where it stopped.
+  constexpr double kRescaleAbove = 2.0;
+  if (threshold > 0.0 && summary.IsSolutionUsable() && residual_scale > kRescaleAbove) {
+    const int first_iterations = static_cast<int>(summary.iterations.size()) - 1;
+    ceres::Solver::Summary second;
+    double second_scale = 1.0;
+    solve(threshold * residual_scale, &second, &second_scale);
+    out.summary.robust_scale = residual_scale;
+    second.message = "Huber threshold widened to " + FormatNumber(threshold * residual_scale) +
+                     " sigma (residual spread " + FormatNumber(residual_scale) + " sigma) after " +
+                     std::to_string(first_iterations) + " iterations; " + second.message;
+    summary = second;  // its costs are those of the wider loss
+    out.summary.extra_iterations = first_iterations;
+  }
 
   EstimateSummary& s = out.summary;
-  s.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  s.iterations = static_cast<int>(summary.iterations.size()) - 1 + s.extra_iterations;
   s.initial_cost = summary.initial_cost;
   s.final_cost = summary.final_cost;
   s.message = summary.message;
@@ -236,7 +282,7 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
     blocks.push_back({&q, &q});
   }
   double cov_pp[36], cov_pq[6], cov_qq = 0.0;
-  if (!covariance.Compute(blocks, &problem) || !covariance.GetCovarianceBlock(p, p, cov_pp) ||
+  if (!covariance.Compute(blocks, problem.get()) || !covariance.GetCovarianceBlock(p, p, cov_pp) ||
       (fit_drag && (!covariance.GetCovarianceBlock(p, &q, cov_pq) ||
                     !covariance.GetCovarianceBlock(&q, &q, &cov_qq)))) {
     s.failure = "covariance could not be computed (degenerate geometry)";
@@ -258,7 +304,7 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
     for (size_t i = 0; i < observations.size(); ++i) {
       // Ceres' Huber weight on the block's squared norm, as the white fit used it.
       const double norm = (SqrtInformation(observations[i].covariance) * out.residuals_px[i]).norm();
-      const double k = options.robust_loss_sigma;
+      const double k = options.robust_loss_sigma * out.summary.robust_scale;  // as the fit used it
       if (robust && k > 0.0 && norm > k) row_weights[i] = std::sqrt(k / norm);
     }
     // The white fit's whitened Jacobian and residuals, Huber-weighted, at
@@ -398,6 +444,7 @@ std::string EstimateSummary::BriefReport() const {
   out << (IsUsable() ? "usable" : "FAILED: " + failure) << "; " << num_observations << " observations, "
       << iterations << " iterations, cost " << initial_cost << " -> " << final_cost << ", rms "
       << rms_residual_px << " px (" << rms_normalized << " sigma), rcond " << reciprocal_condition;
+  if (robust_scale != 1.0) out << "; Huber threshold widened " << robust_scale << "x to the residuals' spread";
   return out.str();
 }
 

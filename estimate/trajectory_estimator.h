@@ -65,6 +65,10 @@ struct EstimateSummary {
   double rms_normalized = 0.0;      // whitened residuals, per axis (1 if the sigmas are honest)
   double reciprocal_condition = 0.0;  // of the Fisher information (scaled parameters)
   int gls_iterations = 0;           // Gauss-Newton steps with the correlated error model
+  // The whitened residuals' robust spread when it made the fit widen its
+  // Huber threshold (1: it did not), and the iterations before that.
+  double robust_scale = 1.0;
+  int extra_iterations = 0;
   double solve_time_s = 0.0;
   std::string message;              // Ceres' termination message
   std::string failure;              // empty when usable

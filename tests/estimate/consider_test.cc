@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <random>
 
 #include "estimate/estimation_run.h"
@@ -121,6 +122,37 @@ TEST(ConsiderCovariance, DescribesTheFitErrorsOfDrawnPoseErrors) {
   testutil::PrintFigure("mean NEES of the fits over 12 drawn pose errors", mean_nees, "");
   EXPECT_GT(mean_nees, 2.9);
   EXPECT_LT(mean_nees, 9.7);
+}
+
+// A pose error of 10 urad (0.37 px) makes the residuals ~6 detector sigmas
+// wide over the whole arc: with a 3 sigma Huber loss every observation
+// would sit in its linear part and the fit crawl (no convergence in 100
+// iterations on a paper.yaml seed). The threshold follows the residuals'
+// spread, and the fit converges with the consider covariance covering the
+// error.
+TEST(RobustFit, WidensItsThresholdToSystematicResiduals) {
+  const testutil::ReferenceWorld& world = testutil::PaperWorld();
+  const double epoch = world.truth.BurnoutTime() + 3.0;
+  const double span = 60.0;
+  std::mt19937_64 rng(5);
+  const std::vector<Track> tracks = testutil::SyntheticTracks(world, epoch, epoch + span, 0.03, &rng);
+  ProblemModel model = ModelFor(world, epoch);
+  sim::PoseError error;
+  error.rotation_rad = Eigen::Vector3d(10e-6, -10e-6, 0.0);
+  model.cameras[0] = sim::WithPoseError(model.cameras[0], error);
+  const std::vector<Observation> observations = SelectObservations(tracks, model.cameras, epoch, epoch + span);
+  EstimateOptions options;  // Huber at 3 sigma
+  const sim::Vector6<double> truth = TrueState(world, epoch);
+  const TrajectoryEstimate fit = EstimateTrajectory(observations, model, options, &truth);
+  std::cout << fit.summary.BriefReport() << "\n";
+  ASSERT_TRUE(fit.summary.IsUsable()) << fit.summary.BriefReport();
+  EXPECT_GT(fit.summary.robust_scale, 2.0);
+  // Exact pose: the threshold stays.
+  const ProblemModel exact = ModelFor(world, epoch);
+  const TrajectoryEstimate clean = EstimateTrajectory(
+      SelectObservations(tracks, exact.cameras, epoch, epoch + span), exact, options, &truth);
+  ASSERT_TRUE(clean.summary.IsUsable()) << clean.summary.BriefReport();
+  EXPECT_EQ(clean.summary.robust_scale, 1.0);
 }
 
 }  // namespace
