@@ -15,6 +15,12 @@
 // square-root information, then by the correlated error model
 // (estimate/error_model.h) when there is one.
 //
+// Approximations: A_c is not Huber-weighted (with a systematic error the
+// fit widens its threshold, so few observations are down-weighted), and a
+// correlated error model fitted to residuals that carry the pose error has
+// absorbed part of it already, so the sum leans conservative (mean NEES
+// ~4 over the pose-knowledge trade, 6 expected).
+//
 // The pose parameters per camera: a rotation of the camera frame about its
 // x, y and z axes [rad] (two tilts: 1 urad moves the image by ~0.04 px on
 // the 2 deg camera; and the roll about the boresight) and an ECEF offset of

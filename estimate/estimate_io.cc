@@ -55,8 +55,8 @@ std::string EstimateYaml(const EstimationResult& result) {
   if (result.IsUsable()) {
     out << YAML::Key << "rms_residual_px" << YAML::Value << s.rms_residual_px;
     out << YAML::Key << "rms_normalized" << YAML::Value << s.rms_normalized;
-    // > 1: the residuals' robust spread [detector sigmas] the Huber
-    // threshold was widened to (a systematic error; 1: not widened).
+    // > 1: the residuals' robust spread [detector sigmas], by which the
+    // Huber threshold was multiplied (a systematic error; 1: not widened).
     out << YAML::Key << "robust_scale" << YAML::Value << s.robust_scale;
     out << YAML::Key << "reciprocal_condition" << YAML::Value << s.reciprocal_condition;
     out << YAML::Key << "state" << YAML::Value << YAML::BeginMap;

@@ -138,6 +138,10 @@ EstimationResult RunEstimation(const std::vector<Track>& tracks,
     }
     e.full_covariance += e.consider_covariance;
     e.covariance = e.full_covariance.topLeftCorner<6, 6>();
+    // The white model's covariance gets the same term, so that "white"
+    // differs from the fit's covariance only by the centroid error model
+    // (and equals it for a white fit, as a stored estimate reads it back).
+    e.white_covariance += e.consider_covariance;
   }
   if (result.estimate.summary.IsUsable()) {
     result.impact = PredictImpact(epoch, result.estimate.state, result.estimate.log_drag_factor,

@@ -48,8 +48,9 @@ struct Report {
   double crlb_correlated_cep50_km = 0.0;
   // The white bound plus what the cameras' pose knowledge adds to an
   // estimator that fits with the pose it is told (the consider covariance,
-  // estimate/consider.h); 0 when the pose is exact. The figure to hold the
-  // impact error against when satellites[].knowledge is set.
+  // estimate/consider.h, taken at the estimate, so only for a usable one);
+  // 0 when the pose is exact. The figure to hold the impact error against
+  // when satellites[].knowledge is set.
   double crlb_with_pose_cep50_km = 0.0;
   double crlb_position_sigma_m = 0.0;    // sqrt(trace) of the position block
   double crlb_velocity_sigma_mps = 0.0;

@@ -183,8 +183,9 @@ TEST(FixLowSignalPixels, EqualsOnePoissonDrawPerPixel) {
   c.read_noise_e = 0.0f;
   const int width = 700;  // three chunks, the last partial
   std::vector<float> mean(width), z(width, 0.0f);
-  const float levels[] = {0.0f, 0.3f, 2.5f, 2.5f, 9.99f, 10.0f, 37.0f, 400.0f, 5000.0f};
-  for (int x = 0; x < width; ++x) mean[x] = levels[(x * 7) % 9];
+  // Runs of equal means (the per-mean caches hit) and changes (they miss).
+  const float levels[] = {0.0f, 0.3f, 2.5f, 2.5f, 9.99f, 10.0f, 37.0f, 37.0f, 400.0f, 5000.0f};
+  for (int x = 0; x < width; ++x) mean[x] = levels[(x / 3) % 10];
   std::vector<std::int16_t> offset(width, 0);
   std::vector<std::uint16_t> out(width, 7);
   const PhiloxKey poisson = KeyFor(11, "row", Stream::kPoisson);
