@@ -6,7 +6,6 @@
 #include <cmath>
 
 #include "core/error.h"
-#include "sim/ballistic_propagator.h"
 
 namespace irtrack::estimate {
 
@@ -75,15 +74,12 @@ Matrix7d ConsiderCovariance(const std::vector<Observation>& observations, const 
   parameterization.reference = state;
   const Eigen::Index rows = 2 * static_cast<Eigen::Index>(observations.size());
   Eigen::MatrixXd a(rows, kNumParameters + n_c);
-  a.leftCols(kNumParameters) = WhitenedJacobian(observations, model, state, log_drag_factor, parameterization);
+  // With the target at each observation time, as the fit has it.
+  std::vector<sim::Vector6<double>> states;
+  a.leftCols(kNumParameters) =
+      WhitenedJacobian(observations, model, state, log_drag_factor, parameterization, &states);
   a.rightCols(n_c).setZero();
-  // The target at each observation time, as the fit has it.
-  std::vector<double> times;
-  times.reserve(observations.size());
-  for (const Observation& o : observations) times.push_back(o.t_s);
   const double drag_factor = std::exp(log_drag_factor);
-  const std::vector<sim::Vector6<double>> states =
-      sim::PropagateToTimes(model.dynamics, model.epoch_s, state, times, drag_factor);
   for (size_t i = 0; i < observations.size(); ++i) {
     const Observation& o = observations[i];
     const int column = first_column[static_cast<size_t>(o.camera_index)];

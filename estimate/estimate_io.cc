@@ -24,6 +24,26 @@ void EmitSeq(YAML::Emitter& out, const double* values, int n) {
   out << YAML::EndSeq;
 }
 
+// A 7x7 matrix as 7 flow rows.
+void EmitMatrix7(YAML::Emitter& out, const Matrix7d& m) {
+  out << YAML::BeginSeq;
+  for (int i = 0; i < 7; ++i) {
+    const Eigen::Matrix<double, 1, 7> row = m.row(i);
+    EmitSeq(out, row.data(), 7);
+  }
+  out << YAML::EndSeq;
+}
+
+// `key` of `r` as a 7x7 matrix (7 rows of 7 numbers; missing is an error).
+void ReadMatrix7(const ConfigReader& r, const char* key, Matrix7d* m) {
+  const YAML::Node node = r.node()[key];
+  if (!node || !node.IsSequence() || node.size() != 7) r.Fail(key, "must be 7 rows of 7 numbers");
+  for (int i = 0; i < 7; ++i) {
+    if (!node[i].IsSequence() || node[i].size() != 7) r.Fail(key, "must be 7 rows of 7 numbers");
+    for (int j = 0; j < 7; ++j) (*m)(i, j) = node[i][j].as<double>();
+  }
+}
+
 }  // namespace
 
 std::string EstimateYaml(const EstimationResult& result) {
@@ -85,12 +105,8 @@ std::string EstimateYaml(const EstimationResult& result) {
       out << YAML::Key << "ballistic_coefficient_kgpm2" << YAML::Value << beta / std::exp(e.log_drag_factor);
     }
     out << YAML::EndMap;
-    out << YAML::Key << "full_covariance" << YAML::Value << YAML::BeginSeq;
-    for (int i = 0; i < 7; ++i) {
-      const Eigen::Matrix<double, 1, 7> row = e.full_covariance.row(i);
-      EmitSeq(out, row.data(), 7);
-    }
-    out << YAML::EndSeq;
+    out << YAML::Key << "full_covariance" << YAML::Value;
+    EmitMatrix7(out, e.full_covariance);
     // The centroid error model the fit used (estimate/error_model.h) and,
     // for comparison, the covariance a white model would have given.
     out << YAML::Key << "error_model" << YAML::Value << YAML::BeginMap;
@@ -108,12 +124,8 @@ std::string EstimateYaml(const EstimationResult& result) {
             << m.correlation_time_s << YAML::EndMap;
       }
       out << YAML::EndSeq;
-      out << YAML::Key << "white_covariance" << YAML::Value << YAML::BeginSeq;
-      for (int i = 0; i < 7; ++i) {
-        const Eigen::Matrix<double, 1, 7> row = e.white_covariance.row(i);
-        EmitSeq(out, row.data(), 7);
-      }
-      out << YAML::EndSeq;
+      out << YAML::Key << "white_covariance" << YAML::Value;
+      EmitMatrix7(out, e.white_covariance);
     }
     out << YAML::EndMap;
     // The cameras' pose knowledge the covariance considers
@@ -136,13 +148,9 @@ std::string EstimateYaml(const EstimationResult& result) {
           << std::sqrt(std::max(0.0, e.consider_covariance.topLeftCorner<3, 3>().trace() / 3.0));
       out << YAML::Key << "added_velocity_sigma_mps" << YAML::Value
           << std::sqrt(std::max(0.0, e.consider_covariance.block<3, 3>(3, 3).trace() / 3.0));
-      // Included in covariance and full_covariance already.
-      out << YAML::Key << "consider_covariance" << YAML::Value << YAML::BeginSeq;
-      for (int i = 0; i < 7; ++i) {
-        const Eigen::Matrix<double, 1, 7> row = e.consider_covariance.row(i);
-        EmitSeq(out, row.data(), 7);
-      }
-      out << YAML::EndSeq;
+      // Included in covariance, full_covariance and white_covariance already.
+      out << YAML::Key << "consider_covariance" << YAML::Value;
+      EmitMatrix7(out, e.consider_covariance);
     }
     out << YAML::EndMap;
     const ImpactPrediction& p = result.impact;
@@ -221,24 +229,10 @@ StoredEstimate ReadEstimateYaml(const fs::path& path) {
   }
   s.full_covariance.topLeftCorner<6, 6>() = s.covariance;
   if (const auto drag = r.OptionalMap("drag")) s.log_drag_factor = drag->NumberOr("log_factor", 0.0, -50.0, 50.0);
-  const YAML::Node full = r.node()["full_covariance"];
-  if (full) {
-    if (!full.IsSequence() || full.size() != 7) r.Fail("full_covariance", "must be 7 rows of 7 numbers");
-    for (int i = 0; i < 7; ++i) {
-      if (!full[i].IsSequence() || full[i].size() != 7) r.Fail("full_covariance", "must be 7 rows of 7 numbers");
-      for (int j = 0; j < 7; ++j) s.full_covariance(i, j) = full[i][j].as<double>();
-    }
-  }
+  if (r.node()["full_covariance"]) ReadMatrix7(r, "full_covariance", &s.full_covariance);
   s.white_covariance = s.full_covariance;
   if (const auto pk = r.OptionalMap("pose_knowledge")) {
-    const YAML::Node c = pk->node()["consider_covariance"];
-    if (c) {
-      if (!c.IsSequence() || c.size() != 7) pk->Fail("consider_covariance", "must be 7 rows of 7 numbers");
-      for (int i = 0; i < 7; ++i) {
-        if (!c[i].IsSequence() || c[i].size() != 7) pk->Fail("consider_covariance", "must be 7 rows of 7 numbers");
-        for (int j = 0; j < 7; ++j) s.consider_covariance(i, j) = c[i][j].as<double>();
-      }
-    }
+    if (pk->node()["consider_covariance"]) ReadMatrix7(*pk, "consider_covariance", &s.consider_covariance);
   }
   if (const auto em = r.OptionalMap("error_model")) {
     if (em->Choice("kind", {"white", "gauss_markov"}) == "gauss_markov") {
@@ -252,12 +246,7 @@ StoredEstimate ReadEstimateYaml(const fs::path& path) {
         m.pairs = 1;
         s.error_model.cameras.push_back(m);
       }
-      const YAML::Node white = em->node()["white_covariance"];
-      if (!white || !white.IsSequence() || white.size() != 7) em->Fail("white_covariance", "must be 7 rows of 7 numbers");
-      for (int i = 0; i < 7; ++i) {
-        if (!white[i].IsSequence() || white[i].size() != 7) em->Fail("white_covariance", "must be 7 rows of 7 numbers");
-        for (int j = 0; j < 7; ++j) s.white_covariance(i, j) = white[i][j].as<double>();
-      }
+      ReadMatrix7(*em, "white_covariance", &s.white_covariance);
     }
   }
   return s;

@@ -450,13 +450,18 @@ std::string EstimateSummary::BriefReport() const {
 
 Eigen::MatrixXd WhitenedJacobian(const std::vector<Observation>& observations, const ProblemModel& model,
                                  const sim::Vector6<double>& state, double log_drag_factor,
-                                 const StateParameterization& parameterization) {
+                                 const StateParameterization& parameterization,
+                                 std::vector<sim::Vector6<double>>* states) {
   const sim::Vector6<double> p_state = parameterization.Parameters(state);
   double p[6];
   for (int i = 0; i < 6; ++i) p[i] = p_state[i];
   double q = log_drag_factor;
   TrajectoryCache cache(&model, &parameterization, Times(observations), p, &q);
   cache.PrepareForEvaluation(true, true);
+  if (states != nullptr) {
+    states->resize(observations.size());
+    for (size_t i = 0; i < observations.size(); ++i) (*states)[i] = cache.state(i);
+  }
   return CachedWhitenedJacobian(observations, model, cache, p, &q);
 }
 

@@ -120,10 +120,12 @@ TrajectoryEstimate EstimatePaperMethod(const std::vector<Observation>& observati
 
 // The whitened Jacobian (2N x 7: scaled state, then q) of the observations
 // at a given epoch state and q; used for the geometry check and for the
-// Cramer-Rao bound.
+// Cramer-Rao bound. `states`, when set, gets the propagated ECEF state at
+// each observation's time (the same propagation).
 Eigen::MatrixXd WhitenedJacobian(const std::vector<Observation>& observations,
                                  const ProblemModel& model, const sim::Vector6<double>& state,
-                                 double log_drag_factor, const StateParameterization& parameterization);
+                                 double log_drag_factor, const StateParameterization& parameterization,
+                                 std::vector<sim::Vector6<double>>* states = nullptr);
 
 // The Cramer-Rao bound of (state [m, m/s], q) at `state` and q = 0 (the
 // truth, in evaluation): the inverse Fisher information of the same

@@ -17,23 +17,8 @@
 namespace irtrack::estimate {
 namespace {
 
-ProblemModel ModelFor(const testutil::ReferenceWorld& world, double epoch_s) {
-  EstimationConfig config;
-  config.drag = EstimationConfig::Drag::kVehicle;
-  ProblemModel model;
-  model.cameras = world.cameras;
-  model.dynamics = MakeDynamics(config, world.file.sim);
-  model.los = world.file.sim.line_of_sight;
-  model.epoch_s = epoch_s;
-  return model;
-}
-
-sim::Vector6<double> TrueState(const testutil::ReferenceWorld& world, double t) {
-  const sim::TrajectoryState s = world.truth.StateAt(t);
-  sim::Vector6<double> x;
-  x << s.position_ecef, s.velocity_ecef;
-  return x;
-}
+using testutil::ModelFor;
+using testutil::TrueState;
 
 TEST(PoseJacobian, PredictsTheImageMotionOfAPoseError) {
   const testutil::ReferenceWorld& world = testutil::PaperWorld();

@@ -10,6 +10,7 @@
 
 #include "apps/scenario_file.h"
 #include "core/detection.h"
+#include "estimate/cost_functions.h"
 #include "estimate/estimation_config.h"
 #include "estimate/observation.h"
 #include "sim/scenario.h"
@@ -32,6 +33,29 @@ inline const ReferenceWorld& PaperWorld() {
     return w;
   }();
   return *world;
+}
+
+// The estimator's model of the reference world (its cameras, the dynamics
+// of `drag`, the truth's line-of-sight options) at `epoch_s`.
+inline estimate::ProblemModel ModelFor(const ReferenceWorld& world, double epoch_s,
+                                       estimate::EstimationConfig::Drag drag =
+                                           estimate::EstimationConfig::Drag::kVehicle) {
+  estimate::EstimationConfig config;
+  config.drag = drag;
+  estimate::ProblemModel model;
+  model.cameras = world.cameras;
+  model.dynamics = estimate::MakeDynamics(config, world.file.sim);
+  model.los = world.file.sim.line_of_sight;
+  model.epoch_s = epoch_s;
+  return model;
+}
+
+// The truth's ECEF state at t [m, m/s].
+inline sim::Vector6<double> TrueState(const ReferenceWorld& world, double t) {
+  const sim::TrajectoryState s = world.truth.StateAt(t);
+  sim::Vector6<double> x;
+  x << s.position_ecef, s.velocity_ecef;
+  return x;
 }
 
 // One track per camera of the truth's apparent positions in [t0, t1], with
