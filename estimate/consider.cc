@@ -88,7 +88,7 @@ Matrix7d ConsiderCovariance(const std::vector<Observation>& observations, const 
         PoseJacobian(model.cameras[static_cast<size_t>(o.camera_index)], o.t_s, states[i], model.dynamics,
                      model.los, drag_factor);
     a.block(2 * static_cast<Eigen::Index>(i), kNumParameters + column, 2, 6) =
-        SqrtInformation(o.covariance) * pose;
+        ResidualWhitening(o) * pose;
   }
   if (!error_model.IsWhite()) a = ApplyErrorModel(error_model, observations, a);
 

@@ -7,14 +7,6 @@
 
 namespace irtrack::estimate {
 
-Eigen::Matrix2d SqrtInformation(const Eigen::Matrix2d& covariance) {
-  // covariance = L L^T  =>  covariance^-1 = L^-T L^-1, W = L^-1.
-  const Eigen::LLT<Eigen::Matrix2d> llt(covariance);
-  IRTRACK_CHECK(llt.info() == Eigen::Success) << "pixel covariance is not positive definite";
-  const Eigen::Matrix2d l = llt.matrixL();
-  return l.inverse();
-}
-
 void TrajectoryCache::PrepareForEvaluation(bool evaluate_jacobians, bool new_evaluation_point) {
   if (!new_evaluation_point && IsAt(parameters_, log_drag_factor_) &&
       (!evaluate_jacobians || has_sensitivities_)) {

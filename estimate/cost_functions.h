@@ -8,8 +8,8 @@
 //   q (1): the logarithm of the drag factor, drag = exp(q) x the model's
 //          drag (q = ln(beta_model / beta_true)); held at 0 unless the
 //          ballistic coefficient is estimated.
-// Residual of an observation: sqrt_information * (predicted - observed)
-// pixel, dimensionless ("sigmas"), so a robust loss's scale is in sigmas.
+// Residual of an observation: ResidualWhitening * (predicted - observed)
+// pixel (along and across the image motion), dimensionless ("sigmas"), so a robust loss's scale is in sigmas.
 //
 // TrajectoryCache (a ceres::EvaluationCallback) propagates the epoch state
 // once per evaluation point to every observation time, with the 6x7
@@ -48,9 +48,6 @@ struct StateParameterization {
     return (state - reference).cwiseQuotient(scale);
   }
 };
-
-// Upper-triangular W with W^T W = covariance^-1.
-Eigen::Matrix2d SqrtInformation(const Eigen::Matrix2d& covariance);
 
 struct ProblemModel {
   std::vector<sim::SatelliteCamera> cameras;
@@ -101,7 +98,7 @@ class PixelResidual : public ceres::SizedCostFunction<2, 6, 1> {
   PixelResidual(const ProblemModel* model, const TrajectoryCache* cache, size_t time_index,
                 const Observation& observation)
       : model_(model), cache_(cache), index_(time_index), observation_(observation),
-        sqrt_information_(SqrtInformation(observation.covariance)) {}
+        sqrt_information_(ResidualWhitening(observation)) {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
@@ -120,7 +117,7 @@ class DirectPixelResidual {
   DirectPixelResidual(const ProblemModel* model, const StateParameterization* parameterization,
                       const Observation& observation)
       : model_(model), parameterization_(parameterization), observation_(observation),
-        sqrt_information_(SqrtInformation(observation.covariance)) {}
+        sqrt_information_(ResidualWhitening(observation)) {}
 
   template <typename T>
   bool operator()(const T* const p, const T* const q, T* residuals) const {

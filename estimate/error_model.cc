@@ -39,10 +39,9 @@ struct LagBin {
   long long count = 0;
 };
 
-CameraErrorModel FitCamera(const std::vector<Observation>& observations,
-                           const std::vector<Eigen::Vector2d>& z, const std::vector<size_t>& sequence,
-                           const ErrorModelOptions& options) {
-  CameraErrorModel m;
+AxisErrorModel FitAxis(const std::vector<Observation>& observations, const std::vector<Eigen::Vector2d>& z,
+                       const std::vector<size_t>& sequence, int axis, const ErrorModelOptions& options) {
+  AxisErrorModel m;
   if (sequence.size() < 20) return m;
   const double span = observations[sequence.back()].t_s - observations[sequence.front()].t_s;
   double min_step = std::numeric_limits<double>::infinity();
@@ -52,7 +51,7 @@ CameraErrorModel FitCamera(const std::vector<Observation>& observations,
   }
   const double max_lag = std::min(options.max_lag_s, options.max_lag_fraction * span);
   double c0 = 0.0;
-  for (size_t i : sequence) c0 += 0.5 * z[i].squaredNorm();
+  for (size_t i : sequence) c0 += z[i][axis] * z[i][axis];
   c0 /= static_cast<double>(sequence.size());
   if (!std::isfinite(min_step) || !(max_lag > 2.0 * min_step)) {
     m.white_variance = std::max(c0, options.min_white_variance);
@@ -65,16 +64,16 @@ CameraErrorModel FitCamera(const std::vector<Observation>& observations,
   std::vector<LagBin> bins(static_cast<size_t>(num_bins));
   for (size_t a = 0; a < sequence.size(); ++a) {
     const double ta = observations[sequence[a]].t_s;
-    const Eigen::Vector2d& za = z[sequence[a]];
+    const double za = z[sequence[a]][axis];
     for (size_t b = a + 1; b < sequence.size(); ++b) {
       const double lag = observations[sequence[b]].t_s - ta;
       if (lag > max_lag) break;
       if (lag < lo) continue;
       const int bin = std::min(num_bins - 1, static_cast<int>(std::log(lag / lo) / std::log(ratio)));
       LagBin& lb = bins[static_cast<size_t>(bin)];
-      lb.sum_product += za.dot(z[sequence[b]]);  // both axes: two products
-      lb.sum_lag += 2.0 * lag;
-      lb.count += 2;
+      lb.sum_product += za * z[sequence[b]][axis];
+      lb.sum_lag += lag;
+      lb.count += 1;
     }
   }
   // c(lag) = rho2 exp(-lag / tau): rho2 in closed form for each tau of a
@@ -102,7 +101,7 @@ CameraErrorModel FitCamera(const std::vector<Observation>& observations,
       const double n = static_cast<double>(b.count);
       const double d = b.sum_product / n - rho2 * std::exp(-(b.sum_lag / n) / tau);
       sse += n * d * d;
-      pairs += b.count / 2;  // two products (axes) per pair
+      pairs += b.count;
     }
     if (sse < best_sse) {
       best_sse = sse;
@@ -123,7 +122,11 @@ ErrorModel EstimateErrorModel(const std::vector<Observation>& observations,
   IRTRACK_CHECK(whitened_residuals.size() == observations.size()) << "one residual per observation";
   ErrorModel model;
   for (const std::vector<size_t>& sequence : SequencesByCamera(observations, num_cameras)) {
-    model.cameras.push_back(FitCamera(observations, whitened_residuals, sequence, options));
+    CameraErrorModel m;
+    for (int axis = 0; axis < 2; ++axis) {
+      m.axis(axis) = FitAxis(observations, whitened_residuals, sequence, axis, options);
+    }
+    model.cameras.push_back(m);
   }
   return model;
 }
@@ -141,35 +144,36 @@ void WhitenSequences(const ErrorModel& model, const std::vector<Observation>& ob
   };
   std::vector<Step> steps;
   for (size_t c = 0; c < sequences.size(); ++c) {
-    const CameraErrorModel& m = model.cameras[c];
-    const double r = m.white_variance;
-    const double q = m.correlated_variance;
-    // Scalar Kalman filter of the Gauss-Markov part c; innovations / their
-    // sigma are Sigma^-1/2 applied to the sequence. The gains depend on the
-    // times only, so they are computed once and every column shares them.
-    steps.clear();
-    double p = q;  // prior variance of c at the first time
-    for (size_t k = 0; k < sequences[c].size(); ++k) {
-      const size_t i = sequences[c][k];
-      double phi = 0.0;
-      if (k > 0) {
-        phi = q > 0.0 ? std::exp(-(observations[i].t_s - observations[sequences[c][k - 1]].t_s) / m.correlation_time_s)
-                      : 0.0;
-        p = phi * phi * p + q * (1.0 - phi * phi);
-      }
-      const double s = p + r;
-      const double gain = p / s;
-      p = (1.0 - gain) * p;
-      steps.push_back({2 * static_cast<Eigen::Index>(i), phi, gain, 1.0 / std::sqrt(s)});
-      if (log_det_sigma != nullptr) *log_det_sigma += 2.0 * std::log(s);  // both axes
-    }
     for (int axis = 0; axis < 2; ++axis) {
+      const AxisErrorModel& m = model.cameras[c].axis(axis);
+      const double r = m.white_variance;
+      const double q = m.correlated_variance;
+      // Scalar Kalman filter of the Gauss-Markov part c; innovations / their
+      // sigma are Sigma^-1/2 applied to the sequence. The gains depend on the
+      // times only, so they are computed once and every column shares them.
+      steps.clear();
+      double p = q;  // prior variance of c at the first time
+      for (size_t k = 0; k < sequences[c].size(); ++k) {
+        const size_t i = sequences[c][k];
+        double phi = 0.0;
+        if (k > 0) {
+          phi = q > 0.0 ? std::exp(-(observations[i].t_s - observations[sequences[c][k - 1]].t_s) /
+                                   m.correlation_time_s)
+                        : 0.0;
+          p = phi * phi * p + q * (1.0 - phi * phi);
+        }
+        const double s = p + r;
+        const double gain = p / s;
+        p = (1.0 - gain) * p;
+        steps.push_back({2 * static_cast<Eigen::Index>(i) + axis, phi, gain, 1.0 / std::sqrt(s)});
+        if (log_det_sigma != nullptr) *log_det_sigma += std::log(s);
+      }
       for (Eigen::Index col = 0; col < rows.cols(); ++col) {
         double* x = rows.col(col).data();
         const Eigen::Index stride = rows.innerStride();
         double mean = 0.0;
         for (const Step& step : steps) {
-          double& value = x[(step.row + axis) * stride];
+          double& value = x[step.row * stride];
           mean *= step.phi;
           const double innovation = value - mean;
           mean += step.gain * innovation;
@@ -178,6 +182,19 @@ void WhitenSequences(const ErrorModel& model, const std::vector<Observation>& ob
       }
     }
   }
+}
+
+double NormalPointLength(const std::vector<Observation>& observations, const ErrorModelOptions& options) {
+  if (!(options.normal_point_s > 0.0)) return 0.0;
+  int num_cameras = 0;
+  for (const Observation& o : observations) num_cameras = std::max(num_cameras, o.camera_index + 1);
+  double length = options.normal_point_s;
+  for (const std::vector<size_t>& sequence : SequencesByCamera(observations, num_cameras)) {
+    if (sequence.size() < 2) continue;
+    const double span = observations[sequence.back()].t_s - observations[sequence.front()].t_s;
+    length = std::min(length, span / std::max(1, options.min_normal_points));
+  }
+  return length;
 }
 
 NormalPoints MakeNormalPoints(const std::vector<Observation>& observations, double block_s) {
@@ -243,7 +260,8 @@ Eigen::MatrixXd ApplyErrorModel(const ErrorModel& model, const std::vector<Obser
 namespace {
 
 // -2 log of the restricted likelihood (constants dropped) as a function of
-// (log white variance, log correlated variance, log tau) per camera; the
+// (log white variance, log correlated variance, log tau) per camera and
+// axis; the
 // gradient by central differences (each evaluation is one O(N) filter pass).
 class RemlObjective final : public ceres::FirstOrderFunction {
  public:
@@ -259,11 +277,15 @@ class RemlObjective final : public ceres::FirstOrderFunction {
     ErrorModel m;
     for (int c = 0; c < num_cameras_; ++c) {
       CameraErrorModel cm;
-      cm.white_variance = std::max(std::exp(x[3 * c]), options_.min_white_variance);
-      cm.correlated_variance = std::exp(std::min(x[3 * c + 1], 10.0));
-      cm.correlation_time_s = std::clamp(std::exp(x[3 * c + 2]), options_.min_correlation_time_s,
-                                         options_.max_correlation_time_s);
-      cm.pairs = 1;
+      for (int axis = 0; axis < 2; ++axis) {
+        const double* y = x + 3 * (2 * c + axis);
+        AxisErrorModel& am = cm.axis(axis);
+        am.white_variance = std::max(std::exp(y[0]), options_.min_white_variance);
+        am.correlated_variance = std::exp(std::min(y[1], 10.0));
+        am.correlation_time_s = std::clamp(std::exp(y[2]), options_.min_correlation_time_s,
+                                           options_.max_correlation_time_s);
+        am.pairs = 1;
+      }
       m.cameras.push_back(cm);
     }
     return m;
@@ -305,7 +327,7 @@ class RemlObjective final : public ceres::FirstOrderFunction {
     }
     return true;
   }
-  int NumParameters() const override { return 3 * num_cameras_; }
+  int NumParameters() const override { return 6 * num_cameras_; }
 
  private:
   const std::vector<Observation>& observations_;
@@ -327,12 +349,15 @@ ErrorModel RefineErrorModelReml(const std::vector<Observation>& observations, co
   IRTRACK_CHECK(prior_rows.rows() == 0 || prior_rows.cols() == jacobian.cols() + 1) << "prior rows [J | r]";
   const int num_cameras = static_cast<int>(start.cameras.size());
   std::vector<double> x;
-  for (const CameraErrorModel& m : start.cameras) {
-    // A correlated part the moment fit found no trace of starts small, not at 0 (log).
-    x.push_back(std::log(std::max(m.white_variance, options.min_white_variance)));
-    x.push_back(std::log(std::max(m.correlated_variance, 1e-3 * m.white_variance)));
-    x.push_back(std::log(std::clamp(m.correlation_time_s, options.min_correlation_time_s,
-                                    options.max_correlation_time_s)));
+  for (const CameraErrorModel& cm : start.cameras) {
+    for (int axis = 0; axis < 2; ++axis) {
+      const AxisErrorModel& m = cm.axis(axis);
+      // A correlated part the moment fit found no trace of starts small, not at 0 (log).
+      x.push_back(std::log(std::max(m.white_variance, options.min_white_variance)));
+      x.push_back(std::log(std::max(m.correlated_variance, 1e-3 * m.white_variance)));
+      x.push_back(std::log(std::clamp(m.correlation_time_s, options.min_correlation_time_s,
+                                      options.max_correlation_time_s)));
+    }
   }
   auto* objective = new RemlObjective(observations, jacobian, residuals, prior_rows, num_cameras, options);
   const ceres::GradientProblem problem(objective);
@@ -345,7 +370,9 @@ ErrorModel RefineErrorModelReml(const std::vector<Observation>& observations, co
   ceres::Solve(solver_options, problem, x.data(), &summary);
   if (!summary.IsSolutionUsable()) return start;
   ErrorModel refined = objective->ModelAt(x.data());
-  for (size_t c = 0; c < refined.cameras.size(); ++c) refined.cameras[c].pairs = start.cameras[c].pairs;
+  for (size_t c = 0; c < refined.cameras.size(); ++c) {
+    for (int axis = 0; axis < 2; ++axis) refined.cameras[c].axis(axis).pairs = start.cameras[c].axis(axis).pairs;
+  }
   return refined;
 }
 
@@ -354,10 +381,12 @@ std::string DescribeErrorModel(const ErrorModel& model, const std::vector<std::s
   std::ostringstream out;
   out.precision(3);
   for (size_t c = 0; c < model.cameras.size(); ++c) {
-    const CameraErrorModel& m = model.cameras[c];
-    out << (c ? "; " : "") << (c < camera_ids.size() ? camera_ids[c] : std::to_string(c)) << ": white "
-        << std::sqrt(m.white_variance) << " sigma + correlated " << std::sqrt(m.correlated_variance)
-        << " sigma, tau " << m.correlation_time_s << " s";
+    out << (c ? "; " : "") << (c < camera_ids.size() ? camera_ids[c] : std::to_string(c)) << ":";
+    for (int axis = 0; axis < 2; ++axis) {
+      const AxisErrorModel& m = model.cameras[c].axis(axis);
+      out << (axis ? ", across " : " along ") << std::sqrt(m.white_variance) << " sigma white + "
+          << std::sqrt(m.correlated_variance) << " correlated, tau " << m.correlation_time_s << " s";
+    }
   }
   if (model.normal_point_s > 0.0) out << " (on " << model.normal_point_s << " s normal points)";
   return out.str();

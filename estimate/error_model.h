@@ -10,18 +10,38 @@
 // covariance comes out several times too small (measured on paper.yaml:
 // state NEES 28 with 6 degrees of freedom).
 //
-// Model, per camera, on the whitened residuals z = S (predicted - observed),
-// S the observation's square-root information (so both axes are in sigma
-// units and errors that scale with the detector's sigma keep one model):
+// Model, per camera and per axis, on the whitened residuals
+// z = R S (predicted - observed), S the observation's square-root
+// information and R the turn to the axes along and across the target's
+// image motion (ResidualWhitening, estimate/observation.h), so both axes
+// are in sigma units and errors that scale with the detector's sigma keep
+// one model:
 //   z_k = w_k + c_k,   w_k ~ N(0, white_variance) white,
 //   c_k = phi_k c_{k-1} + eta_k,  phi_k = exp(-(t_k - t_{k-1}) / tau),
 //   Var(c) = correlated_variance   (a first-order Gauss-Markov process,
-// each whitened axis its own, independent). This is the error model of
-// colored measurement noise in navigation filters; its covariance matrix
-// Sigma has an O(N) square-root inverse: the innovations of the scalar
-// Kalman filter of c, divided by their standard deviations, are white with
-// unit variance (WhitenSequences). Generalized least squares with it gives
-// both the efficient estimate and an honest covariance (J' Sigma^-1 J)^-1.
+// each axis its own parameters, the axes independent). This is the error
+// model of colored measurement noise in navigation filters; its covariance
+// matrix Sigma has an O(N) square-root inverse: the innovations of the
+// scalar Kalman filter of c, divided by their standard deviations, are
+// white with unit variance (WhitenSequences). Generalized least squares
+// with it gives both the efficient estimate and an honest covariance
+// (J' Sigma^-1 J)^-1.
+//
+// Why two axes: the fixed pattern under the target (pixel offsets and gain
+// non-uniformity, the clutter's residual) moves a centroid by the
+// pattern's gradient, smoothed by the PSF. Along the motion that is the
+// derivative of a smoothed pattern along the path, whose sum over a block
+// is the difference of its end values: it does not grow with the block
+// length, and the along-track error of a long block mean is the white one.
+// Across the motion it is an ordinary random process, correlated over the
+// time the target takes to cross the pattern, and its long-block variance
+// stays high. Measured against the truth on paper.yaml (18 seeds, errors
+// in detector sigmas, variance of block sums / sqrt(count)): along the
+// motion 1.42 at 1 s blocks, 1.33 at 2 s, 1.06 at 5 s, 1.0 at 10-40 s;
+// across it 1.63 at 1 s, 1.92 at 2 s, 2.1 at 5 s, 2.0-2.7 at 20-40 s. In
+// the u, v axes the two mix into a nearly flat 1.5-1.6 that one model per
+// camera fits as white: the along-track information is then undercounted
+// and the across-track overcounted.
 //
 // The parameters come from the data: the sample autocovariance of the
 // whitened residuals of a white-noise fit, binned in time lag, fitted with
@@ -37,12 +57,11 @@
 // on single frames. A trajectory over minutes sees only the slow part of
 // the errors; within a block the Jacobian is constant to first order, so
 // the blocks keep its information. What they remove is the fast part a
-// single time constant cannot describe: the PSF fit's pixel-phase error
-// oscillates once per pixel the target crosses (~0.5 s on paper.yaml)
-// and averages to zero over a crossing, but fitted per frame it looks like
-// a 0.4 s Gauss-Markov process whose low-frequency power is 1.7x too high
-// (measured against the truth: the variance of 20-50 s block means is the
-// white one).
+// single time constant cannot describe: the along-track error above
+// oscillates about zero as the target crosses pixels (~0.6 s per pixel on
+// paper.yaml) and a Gauss-Markov process cannot anticorrelate, so per
+// frame, or on blocks of a few crossings, it is taken for slow error.
+// Blocks of 5 s (~8 pixels crossed) leave ~6 % of it.
 #pragma once
 
 #include <Eigen/Core>
@@ -53,11 +72,20 @@
 
 namespace irtrack::estimate {
 
-struct CameraErrorModel {
+// One axis of one camera's whitened residuals.
+struct AxisErrorModel {
   double white_variance = 1.0;       // [sigma^2] of the whitened residual
   double correlated_variance = 0.0;  // [sigma^2] of the Gauss-Markov part
   double correlation_time_s = 1.0;   // [s] tau
   long long pairs = 0;               // residual pairs behind the estimate (0: not estimated)
+};
+
+struct CameraErrorModel {
+  AxisErrorModel along;   // axis 0 of ResidualWhitening: along the image motion
+  AxisErrorModel across;  // axis 1: across it
+  const AxisErrorModel& axis(int a) const { return a == 0 ? along : across; }
+  AxisErrorModel& axis(int a) { return a == 0 ? along : across; }
+  static CameraErrorModel Isotropic(const AxisErrorModel& m) { return {m, m}; }
 };
 
 struct ErrorModel {
@@ -77,10 +105,21 @@ struct ErrorModelOptions {
   double min_white_variance = 0.05;  // floor, so the whitening stays well posed
   int max_reml_iterations = 40;
   // [s] block length of the normal points the model is fitted on (0: each
-  // observation): longer than a pixel crossing of the target, shorter than
-  // the correlation of the clutter it crosses.
-  double normal_point_s = 2.0;
+  // observation): several pixel crossings of the target, shorter than the
+  // correlation of the clutter it crosses.
+  double normal_point_s = 5.0;
+  // A short window shortens the blocks to give each camera at least this
+  // many points per axis (NormalPointLength): the model's three parameters
+  // per axis are then fitted to enough of them (with 12 points of 5 s in a
+  // 60 s window, their variances scatter by 40 % and the covariance with
+  // them; measured on paper.yaml, 12 seeds: mean NEES 11 with first:60, 4.9 with
+  // ~1 s blocks).
+  int min_normal_points = 50;
 };
+
+// The normal-point length for `observations`: options.normal_point_s, or
+// less, so that the camera with the shortest span has min_normal_points.
+double NormalPointLength(const std::vector<Observation>& observations, const ErrorModelOptions& options);
 
 // Normal points of a sequence of observations: per camera, consecutive
 // observations less than block_s after the block's first one.
@@ -96,7 +135,7 @@ NormalPoints MakeNormalPoints(const std::vector<Observation>& observations, doub
 Eigen::MatrixXd CompressToNormalPoints(const NormalPoints& normal_points, const Eigen::Ref<const Eigen::MatrixXd>& rows);
 
 // The model fitted to whitened residuals (one 2-vector per observation,
-// z_i = S_i (predicted - observed)) of a white-noise fit.
+// z_i = R_i S_i (predicted - observed)) of a white-noise fit.
 ErrorModel EstimateErrorModel(const std::vector<Observation>& observations,
                               const std::vector<Eigen::Vector2d>& whitened_residuals, int num_cameras,
                               const ErrorModelOptions& options = {});
@@ -130,7 +169,7 @@ ErrorModel RefineErrorModelReml(const std::vector<Observation>& observations, co
                                 const Eigen::VectorXd& residuals, const Eigen::MatrixXd& prior_rows,
                                 const ErrorModel& start, const ErrorModelOptions& options = {});
 
-// "sigma_w^2 + sigma_c^2 exp(-lag/tau)" per camera, for logs and reports.
+// "sigma_w^2 + sigma_c^2 exp(-lag/tau)" per camera and axis, for logs and reports.
 std::string DescribeErrorModel(const ErrorModel& model, const std::vector<std::string>& camera_ids);
 
 }  // namespace irtrack::estimate

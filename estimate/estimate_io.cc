@@ -116,12 +116,17 @@ std::string EstimateYaml(const EstimationResult& result) {
       out << YAML::Key << "normal_point_s" << YAML::Value << e.error_model.normal_point_s;
       out << YAML::Key << "cameras" << YAML::Value << YAML::BeginSeq;
       for (size_t c = 0; c < e.error_model.cameras.size(); ++c) {
-        const CameraErrorModel& m = e.error_model.cameras[c];
-        out << YAML::Flow << YAML::BeginMap << YAML::Key << "id" << YAML::Value
-            << (c < result.model.cameras.size() ? result.model.cameras[c].id : std::to_string(c)) << YAML::Key
-            << "white_sigma" << YAML::Value << std::sqrt(m.white_variance) << YAML::Key << "correlated_sigma"
-            << YAML::Value << std::sqrt(m.correlated_variance) << YAML::Key << "correlation_time_s" << YAML::Value
-            << m.correlation_time_s << YAML::EndMap;
+        out << YAML::BeginMap << YAML::Key << "id" << YAML::Value
+            << (c < result.model.cameras.size() ? result.model.cameras[c].id : std::to_string(c));
+        // Axes of the whitened residual along and across the image motion.
+        for (int axis = 0; axis < 2; ++axis) {
+          const AxisErrorModel& m = e.error_model.cameras[c].axis(axis);
+          out << YAML::Key << (axis == 0 ? "along" : "across") << YAML::Value << YAML::Flow << YAML::BeginMap
+              << YAML::Key << "white_sigma" << YAML::Value << std::sqrt(m.white_variance) << YAML::Key
+              << "correlated_sigma" << YAML::Value << std::sqrt(m.correlated_variance) << YAML::Key
+              << "correlation_time_s" << YAML::Value << m.correlation_time_s << YAML::EndMap;
+        }
+        out << YAML::EndMap;
       }
       out << YAML::EndSeq;
       out << YAML::Key << "white_covariance" << YAML::Value;
@@ -238,13 +243,19 @@ StoredEstimate ReadEstimateYaml(const fs::path& path) {
     if (em->Choice("kind", {"white", "gauss_markov"}) == "gauss_markov") {
       s.error_model.normal_point_s = em->NumberOr("normal_point_s", 0.0, 0.0, 3600.0);
       for (const ConfigReader& c : em->MapList("cameras")) {
-        CameraErrorModel m;
         c.String("id");
-        m.white_variance = std::pow(c.Number("white_sigma", 0.0, 1e6), 2);
-        m.correlated_variance = std::pow(c.Number("correlated_sigma", 0.0, 1e6), 2);
-        m.correlation_time_s = c.Number("correlation_time_s", 1e-6, 1e9);
-        m.pairs = 1;
-        s.error_model.cameras.push_back(m);
+        auto read_axis = [](const ConfigReader& r) {
+          AxisErrorModel m;
+          m.white_variance = std::pow(r.Number("white_sigma", 0.0, 1e6), 2);
+          m.correlated_variance = std::pow(r.Number("correlated_sigma", 0.0, 1e6), 2);
+          m.correlation_time_s = r.Number("correlation_time_s", 1e-6, 1e9);
+          m.pairs = 1;
+          return m;
+        };
+        // Files before the along/across axes hold one model for both.
+        const auto along = c.OptionalMap("along");
+        s.error_model.cameras.push_back(along ? CameraErrorModel{read_axis(*along), read_axis(c.Map("across"))}
+                                              : CameraErrorModel::Isotropic(read_axis(c)));
       }
       ReadMatrix7(*em, "white_covariance", &s.white_covariance);
     }

@@ -34,7 +34,7 @@ EstimationConfig ParseEstimationConfig(const ConfigReader& root) {
                              ? EstimateOptions::ErrorModelKind::kWhite
                              : EstimateOptions::ErrorModelKind::kGaussMarkov;
   c.solver.error_model_options.max_lag_s = r->NumberOr("error_model_max_lag_s", 30.0, 0.5, 3600.0);
-  c.solver.error_model_options.normal_point_s = r->NumberOr("error_model_normal_point_s", 2.0, 0.0, 600.0);
+  c.solver.error_model_options.normal_point_s = r->NumberOr("error_model_normal_point_s", ErrorModelOptions{}.normal_point_s, 0.0, 600.0);
   if (r->Has("light_time")) c.light_time = r->Bool("light_time");
   if (r->Has("aberration")) c.aberration = r->Bool("aberration");
   r->RejectUnknownKeys();

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "estimate/observation.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -17,7 +18,56 @@ bool ParseDouble(const std::string& s, double* out) {
   return ec == std::errc() && end == s.data() + s.size() && std::isfinite(*out);
 }
 
+// [s] half-span of the pixels the motion direction is taken from.
+constexpr double kMotionHalfSpanS = 1.0;
+
 }  // namespace
+
+Eigen::Matrix2d SqrtInformation(const Eigen::Matrix2d& covariance) {
+  // covariance = L L^T  =>  covariance^-1 = L^-T L^-1, W = L^-1.
+  const Eigen::LLT<Eigen::Matrix2d> llt(covariance);
+  IRTRACK_CHECK(llt.info() == Eigen::Success) << "pixel covariance is not positive definite";
+  const Eigen::Matrix2d l = llt.matrixL();
+  return l.inverse();
+}
+
+Eigen::Matrix2d ResidualWhitening(const Observation& observation) {
+  const double c = std::cos(observation.motion_angle_rad), s = std::sin(observation.motion_angle_rad);
+  Eigen::Matrix2d rotation;
+  rotation << c, s, -s, c;  // takes the direction (c, s) to (1, 0)
+  return rotation * SqrtInformation(observation.covariance);
+}
+
+void AssignMotionAxes(std::vector<Observation>* observations) {
+  std::vector<Observation>& obs = *observations;
+  int num_cameras = 0;
+  for (const Observation& o : obs) num_cameras = std::max(num_cameras, o.camera_index + 1);
+  for (int c = 0; c < num_cameras; ++c) {
+    std::vector<size_t> sequence;
+    for (size_t i = 0; i < obs.size(); ++i) {
+      if (obs[i].camera_index == c) sequence.push_back(i);
+    }
+    std::stable_sort(sequence.begin(), sequence.end(),
+                     [&](size_t a, size_t b) { return obs[a].t_s < obs[b].t_s; });
+    if (sequence.size() < 2) continue;
+    size_t lo = 0, hi = 0;  // the sequence's first and last within the half-span
+    for (size_t k = 0; k < sequence.size(); ++k) {
+      const double t = obs[sequence[k]].t_s;
+      while (obs[sequence[lo]].t_s < t - kMotionHalfSpanS) ++lo;
+      while (hi + 1 < sequence.size() && obs[sequence[hi + 1]].t_s <= t + kMotionHalfSpanS) ++hi;
+      // At least one neighbour: a sparse track still gives a direction.
+      size_t a = lo, b = hi;
+      if (a == b) {
+        if (k > 0) a = k - 1;
+        if (k + 1 < sequence.size()) b = k + 1;
+      }
+      Observation& o = obs[sequence[k]];
+      const Eigen::Vector2d d =
+          SqrtInformation(o.covariance) * (obs[sequence[b]].pixel - obs[sequence[a]].pixel);
+      o.motion_angle_rad = d.squaredNorm() > 0.0 ? std::atan2(d.y(), d.x()) : 0.0;
+    }
+  }
+}
 
 WindowOptions WindowOptions::Parse(const std::string& text, const std::string& what) {
   WindowOptions w;
@@ -91,6 +141,7 @@ std::vector<Observation> SelectObservations(const std::vector<Track>& tracks,
   }
   std::stable_sort(out.begin(), out.end(),
                    [](const Observation& a, const Observation& b) { return a.t_s < b.t_s; });
+  AssignMotionAxes(&out);
   return out;
 }
 

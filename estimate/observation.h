@@ -18,7 +18,29 @@ struct Observation {
   double t_s = 0.0;                                          // [s] reception time (mid-exposure)
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();           // measured (u, v) [px]
   Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity();  // [px^2]
+  // [rad] direction of the target's image motion in whitened units
+  // (AssignMotionAxes; 0: the u axis): ResidualWhitening turns the whitened
+  // residual so its first component is along the motion, the second across.
+  double motion_angle_rad = 0.0;
 };
+
+// Upper-triangular W with W^T W = covariance^-1.
+Eigen::Matrix2d SqrtInformation(const Eigen::Matrix2d& covariance);
+
+// R W: the whitened residual (unit covariance, as with W alone) in the
+// axes along and across the target's image motion, the axes of the
+// centroid error model (estimate/error_model.h). Along the motion the
+// fixed pattern the target crosses moves the centroid by the pattern's
+// derivative along the path, which sums to almost nothing over a few
+// pixels crossed; across it, it does not, and the two axes have different
+// time correlations.
+Eigen::Matrix2d ResidualWhitening(const Observation& observation);
+
+// Sets motion_angle_rad of every observation from its camera's own
+// observations about one second before and after (the measured pixels:
+// nothing but the data), the direction of W (pixel(t + 1 s) - pixel(t - 1 s)).
+// A camera with a single observation keeps angle 0.
+void AssignMotionAxes(std::vector<Observation>* observations);
 
 // Which part of the flight after burn-out to fit.
 struct WindowOptions {
@@ -35,7 +57,8 @@ struct WindowOptions {
 };
 
 // The detections of each camera's target track with t_s in
-// [t_begin, t_end], in time order. The target track is the one with the
+// [t_begin, t_end], in time order, with their motion axes
+// (AssignMotionAxes). The target track is the one with the
 // most smooth detections in the window (TrackSmoothCount): a false track
 // that hops between hot pixels and clutter can be long, but not smooth.
 // Tracks of cameras not in `cameras` are an InputError.

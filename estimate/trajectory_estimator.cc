@@ -317,7 +317,7 @@ FitResult RunFit(const std::vector<Observation>& observations, const ProblemMode
       r_white[i] *= w;
     }
     const Eigen::Index n_cols = fit_drag ? 7 : 6;
-    const double normal_point_s = options.error_model_options.normal_point_s;
+    const double normal_point_s = NormalPointLength(observations, options.error_model_options);
     std::optional<NormalPoints> normal_points;
     if (normal_point_s > 0.0) {
       normal_points = MakeNormalPoints(observations, normal_point_s);

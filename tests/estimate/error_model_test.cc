@@ -36,10 +36,12 @@ Eigen::MatrixXd DenseCovariance(const ErrorModel& model, const std::vector<Obser
   for (size_t i = 0; i < obs.size(); ++i) {
     for (size_t j = 0; j < obs.size(); ++j) {
       if (obs[i].camera_index != obs[j].camera_index) continue;
-      const CameraErrorModel& m = model.cameras[static_cast<size_t>(obs[i].camera_index)];
-      const double c = m.correlated_variance * std::exp(-std::abs(obs[i].t_s - obs[j].t_s) / m.correlation_time_s) +
-                       (i == j ? m.white_variance : 0.0);
-      for (int a = 0; a < 2; ++a) sigma(2 * i + a, 2 * j + a) = c;
+      for (int a = 0; a < 2; ++a) {
+        const AxisErrorModel& m = model.cameras[static_cast<size_t>(obs[i].camera_index)].axis(a);
+        sigma(2 * i + a, 2 * j + a) =
+            m.correlated_variance * std::exp(-std::abs(obs[i].t_s - obs[j].t_s) / m.correlation_time_s) +
+            (i == j ? m.white_variance : 0.0);
+      }
     }
   }
   return sigma;
@@ -58,7 +60,8 @@ TEST(ErrorModel, WhiteningIsTheInverseSquareRootOfTheCovariance) {
   std::mt19937_64 rng(2);
   const std::vector<Observation> obs = Sequence(40, 0.1, &rng);
   ErrorModel model;
-  model.cameras = {{0.8, 0.3, 1.5, 1}, {1.1, 2.0, 0.4, 1}};
+  // Each camera's axes their own parameters.
+  model.cameras = {{{0.8, 0.3, 1.5, 1}, {1.3, 0.05, 6.0, 1}}, {{1.1, 2.0, 0.4, 1}, {0.6, 0.9, 3.0, 1}}};
   const Eigen::MatrixXd sigma = DenseCovariance(model, obs);
   // W Sigma W' = I for the whitening W the filter applies.
   Eigen::MatrixXd w_sigma = sigma;
@@ -74,7 +77,7 @@ TEST(ErrorModel, GeneralizedLeastSquaresNormalMatrixMatchesDenseInverse) {
   std::mt19937_64 rng(3);
   const std::vector<Observation> obs = Sequence(30, 0.2, &rng);
   ErrorModel model;
-  model.cameras = {{1.0, 0.5, 2.0, 1}, {1.0, 0.1, 10.0, 1}};
+  model.cameras = {{{1.0, 0.5, 2.0, 1}, {0.7, 1.5, 20.0, 1}}, CameraErrorModel::Isotropic({1.0, 0.1, 10.0, 1})};
   const Eigen::MatrixXd j = Eigen::MatrixXd::Random(2 * static_cast<Eigen::Index>(obs.size()), 4);
   Eigen::MatrixXd wj = j;
   WhitenSequences(model, obs, wj);
@@ -92,49 +95,57 @@ std::vector<Eigen::Vector2d> Draw(const std::vector<Observation>& obs, const Err
   // obs are in time order within each camera (Sequence appends in time).
   for (size_t i = 0; i < obs.size(); ++i) {
     const int cam = obs[i].camera_index;
-    const CameraErrorModel& m = truth.cameras[static_cast<size_t>(cam)];
-    const double rho = std::sqrt(m.correlated_variance);
-    if (t_prev[cam] < 0.0) {
-      c[cam] = rho * Eigen::Vector2d(n01(*rng), n01(*rng));
-    } else {
-      const double phi = std::exp(-(obs[i].t_s - t_prev[cam]) / m.correlation_time_s);
-      c[cam] = phi * c[cam] + rho * std::sqrt(1 - phi * phi) * Eigen::Vector2d(n01(*rng), n01(*rng));
+    for (int a = 0; a < 2; ++a) {
+      const AxisErrorModel& m = truth.cameras[static_cast<size_t>(cam)].axis(a);
+      const double rho = std::sqrt(m.correlated_variance);
+      if (t_prev[cam] < 0.0) {
+        c[cam][a] = rho * n01(*rng);
+      } else {
+        const double phi = std::exp(-(obs[i].t_s - t_prev[cam]) / m.correlation_time_s);
+        c[cam][a] = phi * c[cam][a] + rho * std::sqrt(1 - phi * phi) * n01(*rng);
+      }
+      z[i][a] = c[cam][a] + std::sqrt(m.white_variance) * n01(*rng);
     }
     t_prev[cam] = obs[i].t_s;
-    z[i] = c[cam] + std::sqrt(m.white_variance) * Eigen::Vector2d(n01(*rng), n01(*rng));
   }
   return z;
 }
 
 TEST(ErrorModel, EstimatedFromResidualsRecoversTheProcess) {
   std::mt19937_64 rng(4);
-  const std::vector<Observation> obs = Sequence(6000, 0.1, &rng);  // ~12 min at 10 Hz
+  const std::vector<Observation> obs = Sequence(12000, 0.1, &rng);  // ~25 min at 10 Hz
   ErrorModel truth;
-  truth.cameras = {{1.0, 0.25, 5.0, 0}, {0.9, 0.04, 2.0, 0}};
+  // Camera 0's axes differ (along: nearly white; across: slow), as the
+  // fixed pattern makes them; camera 1's are alike.
+  truth.cameras = {{{1.0, 0.2, 2.0, 0}, {0.8, 0.5, 6.0, 0}}, CameraErrorModel::Isotropic({0.9, 0.1, 2.0, 0})};
   ErrorModelOptions options;
   options.max_lag_s = 40.0;
   const ErrorModel fitted = EstimateErrorModel(obs, Draw(obs, truth, &rng), 2, options);
   ASSERT_EQ(fitted.cameras.size(), 2u);
   for (size_t c = 0; c < 2; ++c) {
-    SCOPED_TRACE(c);
-    const CameraErrorModel& f = fitted.cameras[c];
-    const CameraErrorModel& t = truth.cameras[c];
-    EXPECT_NEAR(f.white_variance, t.white_variance, 0.05);
-    EXPECT_NEAR(f.correlated_variance, t.correlated_variance, 0.35 * t.correlated_variance);
-    EXPECT_NEAR(std::log(f.correlation_time_s), std::log(t.correlation_time_s), std::log(1.5));
-    EXPECT_GT(f.pairs, 0);
+    for (int a = 0; a < 2; ++a) {
+      SCOPED_TRACE(testing::Message() << "camera " << c << " axis " << a);
+      const AxisErrorModel& f = fitted.cameras[c].axis(a);
+      const AxisErrorModel& t = truth.cameras[c].axis(a);
+      EXPECT_NEAR(f.white_variance, t.white_variance, 0.05);
+      EXPECT_NEAR(f.correlated_variance, t.correlated_variance, 0.35 * t.correlated_variance);
+      EXPECT_NEAR(std::log(f.correlation_time_s), std::log(t.correlation_time_s), std::log(1.5));
+      EXPECT_GT(f.pairs, 0);
+    }
   }
 }
 
 TEST(ErrorModel, WhiteResidualsGiveANegligibleCorrelatedPart) {
   std::mt19937_64 rng(5);
-  const std::vector<Observation> obs = Sequence(5000, 0.1, &rng);
+  const std::vector<Observation> obs = Sequence(10000, 0.1, &rng);
   ErrorModel truth;
-  truth.cameras = {{1.0, 0.0, 1.0, 0}, {1.0, 0.0, 1.0, 0}};
+  truth.cameras = {CameraErrorModel::Isotropic({1.0, 0.0, 1.0, 0}), CameraErrorModel::Isotropic({1.0, 0.0, 1.0, 0})};
   const ErrorModel fitted = EstimateErrorModel(obs, Draw(obs, truth, &rng), 2);
-  for (const CameraErrorModel& f : fitted.cameras) {
-    EXPECT_LT(f.correlated_variance, 0.01);
-    EXPECT_NEAR(f.white_variance, 1.0, 0.05);
+  for (const CameraErrorModel& cm : fitted.cameras) {
+    for (int a = 0; a < 2; ++a) {
+      EXPECT_LT(cm.axis(a).correlated_variance, 0.01);
+      EXPECT_NEAR(cm.axis(a).white_variance, 1.0, 0.05);
+    }
   }
 }
 
@@ -143,9 +154,11 @@ TEST(ErrorModel, ShortSequencesStayWhite) {
   const std::vector<Observation> obs = Sequence(8, 0.1, &rng);
   std::vector<Eigen::Vector2d> z(obs.size(), Eigen::Vector2d(0.5, -0.5));
   const ErrorModel fitted = EstimateErrorModel(obs, z, 2);
-  for (const CameraErrorModel& f : fitted.cameras) {
-    EXPECT_EQ(f.correlated_variance, 0.0);
-    EXPECT_EQ(f.pairs, 0);
+  for (const CameraErrorModel& cm : fitted.cameras) {
+    for (int a = 0; a < 2; ++a) {
+      EXPECT_EQ(cm.axis(a).correlated_variance, 0.0);
+      EXPECT_EQ(cm.axis(a).pairs, 0);
+    }
   }
 }
 

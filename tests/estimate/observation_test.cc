@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+#include <cmath>
+
 #include "core/error.h"
 
 namespace irtrack::estimate {
@@ -63,6 +66,41 @@ TEST(SelectObservations, UnknownCameraIsAnInputError) {
   std::vector<sim::SatelliteCamera> cameras(1);
   cameras[0].id = "a";
   EXPECT_THROW(SelectObservations({MakeTrack("zz", 1, 3, 0.0)}, cameras, 0.0, 1.0), InputError);
+}
+
+// The motion axes: for a target moving along (3, -4) px/s, with a
+// covariance that is not isotropic, the whitened motion direction turns
+// to the first axis, the second gets none of it, and the turned whitening
+// is still a square root of the information.
+TEST(MotionAxes, FirstAxisAlongTheImageMotion) {
+  std::vector<Observation> obs;
+  Eigen::Matrix2d covariance;
+  covariance << 4e-4, 1e-4, 1e-4, 9e-4;
+  for (int cam = 0; cam < 2; ++cam) {
+    for (int k = 0; k < 50; ++k) {
+      Observation o;
+      o.camera_index = cam;
+      o.t_s = 0.1 * k + 0.03 * cam;
+      const double sign = cam == 0 ? 1.0 : -1.0;  // camera 1 moves the other way
+      o.pixel = Eigen::Vector2d(100.0, 200.0) + sign * o.t_s * Eigen::Vector2d(3.0, -4.0);
+      o.covariance = covariance;
+      obs.push_back(o);
+    }
+  }
+  AssignMotionAxes(&obs);
+  for (const Observation& o : obs) {
+    const double sign = o.camera_index == 0 ? 1.0 : -1.0;
+    const Eigen::Vector2d along = ResidualWhitening(o) * (sign * Eigen::Vector2d(3.0, -4.0));
+    EXPECT_GT(along.x(), 0.0);
+    EXPECT_NEAR(along.y(), 0.0, 1e-9 * along.norm());
+    const Eigen::Matrix2d w = ResidualWhitening(o);
+    EXPECT_LT((w.transpose() * w - covariance.inverse()).norm(), 1e-9 * covariance.inverse().norm());
+  }
+  // A single observation keeps the plain whitening.
+  std::vector<Observation> one(1, obs.front());
+  one[0].motion_angle_rad = 0.0;
+  AssignMotionAxes(&one);
+  EXPECT_EQ(one[0].motion_angle_rad, 0.0);
 }
 
 }  // namespace

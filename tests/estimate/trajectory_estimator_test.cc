@@ -146,7 +146,7 @@ TEST(PaperMethod, IntegerPixelsCostAccuracyOnTheSameData) {
   config.window = WindowOptions::Parse("first:60", "test");
   const BurnoutEstimate burnout{world.truth.BurnoutTime(), 0.05};
   double subpixel_sum = 0.0, paper_sum = 0.0;
-  const int runs = 4;
+  const int runs = 8;
   for (int seed = 0; seed < runs; ++seed) {
     std::mt19937_64 rng(77 + seed);
     // 0.05 px centroids: what the detector reaches at SNR ~40.
@@ -184,7 +184,7 @@ TEST(TrajectoryEstimator, CorrelatedErrorsAreCountedOnceNotPerFrame) {
   white.solver.error_model = EstimateOptions::ErrorModelKind::kWhite;
   const BurnoutEstimate burnout{world.truth.BurnoutTime(), 0.05};
   const int runs = 4;
-  double nees_white = 0.0, nees_gm = 0.0, nees_gm_white_cov = 0.0;
+  double nees_white = 0.0, nees_gm = 0.0, nees_gm_white_cov = 0.0, variance_ratio = 0.0;
   for (int seed = 0; seed < runs; ++seed) {
     std::mt19937_64 rng(2000 + seed);
     const std::vector<Track> tracks = testutil::SyntheticTracks(world, 0.0, 1e9, 0.05, &rng, 0.03, 10.0);
@@ -202,27 +202,40 @@ TEST(TrajectoryEstimator, CorrelatedErrorsAreCountedOnceNotPerFrame) {
               << " km, correlated-model CRLB " << rg.crlb_correlated_cep50_km << " km, GN steps "
               << g.estimate.summary.gls_iterations << ", " << rg.error_model << ", t " << g.run_time_s << " s\n";
     // Truth, in units of the stated 0.05 px: white 1, correlated 0.36, tau
-    // 10 s, per frame at 10 Hz. The model is of 2 s normal points (20
-    // frames summed / sqrt(20)): their variance is 1 + 0.36 (1/20) sum_ij
-    // phi^|i-j|, phi = exp(-0.1 / 10), and they stay correlated over ~tau.
-    EXPECT_DOUBLE_EQ(g.estimate.error_model.normal_point_s, 2.0);
+    // 10 s, per frame at 10 Hz, the same on both image axes (so on the
+    // motion axes too). The model is of 5 s normal points (50 frames summed
+    // / sqrt(50)): their variance is 1 + 0.36 (1/50) sum_ij phi^|i-j|,
+    // phi = exp(-0.1 / 10), and they stay correlated over ~tau.
+    EXPECT_DOUBLE_EQ(g.estimate.error_model.normal_point_s, 5.0);
     const double phi = std::exp(-0.1 / 10.0);
+    const int per_point = 50;
     double sum = 0.0;
-    for (int i = 0; i < 20; ++i) {
-      for (int j = 0; j < 20; ++j) sum += std::pow(phi, std::abs(i - j));
+    for (int i = 0; i < per_point; ++i) {
+      for (int j = 0; j < per_point; ++j) sum += std::pow(phi, std::abs(i - j));
     }
-    const double point_variance = 1.0 + 0.36 * sum / 20.0;
-    for (const CameraErrorModel& m : g.estimate.error_model.cameras) {
-      EXPECT_NEAR(m.white_variance + m.correlated_variance, point_variance, 0.4 * point_variance);
-      EXPECT_GT(m.correlated_variance, 0.5 * point_variance);
-      EXPECT_GT(m.correlation_time_s, 4.0);
-      EXPECT_LT(m.correlation_time_s, 25.0);
+    const double point_variance = 1.0 + 0.36 * sum / per_point;
+    // Each camera axis is fitted on its own ~100 points, ~25 correlation
+    // times: its variance has a ~30 % sampling error; the mean of the 16
+    // fits (4 seeds, 2 cameras, 2 axes) is checked tightly below.
+    for (const CameraErrorModel& cm : g.estimate.error_model.cameras) {
+      for (int a = 0; a < 2; ++a) {
+        const AxisErrorModel& m = cm.axis(a);
+        const double ratio = (m.white_variance + m.correlated_variance) / point_variance;
+        EXPECT_GT(ratio, 0.45);
+        EXPECT_LT(ratio, 2.0);
+        EXPECT_GT(m.correlated_variance, 0.4 * point_variance);
+        EXPECT_GT(m.correlation_time_s, 4.0);
+        EXPECT_LT(m.correlation_time_s, 25.0);
+        variance_ratio += ratio / (4.0 * runs);
+      }
     }
     nees_white += rw.nees / runs;
     nees_gm += rg.nees / runs;
     nees_gm_white_cov += rg.nees_white / runs;
   }
-  std::cout << "mean NEES: white " << nees_white << ", gauss-markov " << nees_gm << "\n";
+  std::cout << "mean NEES: white " << nees_white << ", gauss-markov " << nees_gm
+            << "; fitted / true normal-point variance, mean of the axes: " << variance_ratio << "\n";
+  EXPECT_NEAR(variance_ratio, 1.0, 0.2);
   EXPECT_GT(nees_white, 3.0 * nees_gm);
   EXPECT_LT(nees_gm, 12.0);
 }
