@@ -130,47 +130,150 @@ __attribute__((target_clones("avx2", "default"))) void ColumnFilter(const float*
   }
 }
 
+// Sums of each row over the boxes of half-width `inner` and `outer` about
+// every column in [x_lo, x_hi) (the boxes inside the row).
+__attribute__((target_clones("avx2", "default"))) void BoxRowSums(const float* __restrict in, int x_lo,
+                                                                    int x_hi, int inner, int outer,
+                                                                    float* __restrict sum_inner,
+                                                                    float* __restrict sum_outer) {
+  for (int x = x_lo; x < x_hi; ++x) sum_inner[x] = in[x];
+  for (int d = 1; d <= inner; ++d) {
+    for (int x = x_lo; x < x_hi; ++x) sum_inner[x] += in[x - d] + in[x + d];
+  }
+  for (int x = x_lo; x < x_hi; ++x) sum_outer[x] = sum_inner[x];
+  for (int d = inner + 1; d <= outer; ++d) {
+    for (int x = x_lo; x < x_hi; ++x) sum_outer[x] += in[x - d] + in[x + d];
+  }
+}
+
+// out[x] = (sum of the outer rows - sum of the inner rows) * scale. The
+// sums of four blocks of 8 columns stay in registers over all the rows:
+// four independent chains of additions, so none waits out the latency of
+// the one before (one accumulator per block through memory costs ~4x).
+typedef float FloatBlock __attribute__((vector_size(32)));  // 8 floats: one AVX register
+constexpr int kFloatBlock = 8;
+
+// Always inlined, so the 32-byte value never crosses a call: GCC's note
+// that such a return changes the ABI of the default (SSE) clone is moot.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+__attribute__((always_inline)) inline FloatBlock LoadBlock(const float* p) {
+  FloatBlock b;
+  std::memcpy(&b, p, sizeof b);
+  return b;
+}
+
+__attribute__((target_clones("avx2", "default"))) void RingMeanRow(const float* const* outer_rows, int n_outer,
+                                                                     const float* const* inner_rows, int n_inner,
+                                                                     float scale, int x_lo, int x_hi,
+                                                                     float* __restrict out) {
+  constexpr int kStep = 4 * kFloatBlock;
+  int x = x_lo;
+  for (; x + kStep <= x_hi; x += kStep) {
+    const float* first = outer_rows[0] + x;
+    FloatBlock a0 = LoadBlock(first), a1 = LoadBlock(first + 8), a2 = LoadBlock(first + 16),
+               a3 = LoadBlock(first + 24);
+    for (int r = 1; r < n_outer; ++r) {
+      const float* row = outer_rows[r] + x;
+      a0 += LoadBlock(row);
+      a1 += LoadBlock(row + 8);
+      a2 += LoadBlock(row + 16);
+      a3 += LoadBlock(row + 24);
+    }
+    for (int r = 0; r < n_inner; ++r) {
+      const float* row = inner_rows[r] + x;
+      a0 -= LoadBlock(row);
+      a1 -= LoadBlock(row + 8);
+      a2 -= LoadBlock(row + 16);
+      a3 -= LoadBlock(row + 24);
+    }
+    a0 *= scale;
+    a1 *= scale;
+    a2 *= scale;
+    a3 *= scale;
+    std::memcpy(out + x, &a0, sizeof a0);
+    std::memcpy(out + x + 8, &a1, sizeof a1);
+    std::memcpy(out + x + 16, &a2, sizeof a2);
+    std::memcpy(out + x + 24, &a3, sizeof a3);
+  }
+  for (; x + kFloatBlock <= x_hi; x += kFloatBlock) {
+    FloatBlock a = LoadBlock(outer_rows[0] + x);
+    for (int r = 1; r < n_outer; ++r) a += LoadBlock(outer_rows[r] + x);
+    for (int r = 0; r < n_inner; ++r) a -= LoadBlock(inner_rows[r] + x);
+    a *= scale;
+    std::memcpy(out + x, &a, sizeof a);
+  }
+  for (; x < x_hi; ++x) {
+    float acc = outer_rows[0][x];
+    for (int r = 1; r < n_outer; ++r) acc += outer_rows[r][x];
+    for (int r = 0; r < n_inner; ++r) acc -= inner_rows[r][x];
+    out[x] = acc * scale;
+  }
+}
+
+#pragma GCC diagnostic pop
+
 // Mean over the annulus of bins between the (2 inner + 1)^2 and the
-// (2 outer + 1)^2 boxes around each bin, from a summed-area table. Near the
-// edges both boxes shrink symmetrically about the bin (so a linear gradient
-// still cancels); `inflation` gets the factor by which the smaller annulus
-// raises the filter's noise, sqrt(k2 + ks / n_bin) / sqrt(k2 + ks / n_full).
+// (2 outer + 1)^2 boxes around each bin, from separable box sums (rows,
+// then columns; in float: the sums of ~50 bins lose ~1e-6 of the level).
+// Near the edges both boxes shrink symmetrically about the bin (so a linear
+// gradient still cancels); `inflation` gets the factor by which the smaller
+// annulus raises the filter's noise, sqrt(k2 + ks / n_bin) / sqrt(k2 + ks / n_full).
 void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_px, double k2,
-                  double ks, cv::Mat1d* integral, cv::Mat1f* annulus, cv::Mat1f* inflation,
+                  double ks, cv::Mat1f* row_sums, cv::Mat1f* annulus, cv::Mat1f* inflation,
                   double* full_annulus_px) {
-  cv::integral(means, *integral, CV_64F);
   const int bw = means.cols;
   const int bh = means.rows;
   annulus->create(bh, bw);
   inflation->create(bh, bw);
-  const cv::Mat1d& ii = *integral;
-  auto box = [&](int bx, int by, int hx, int hy) {
-    const int x0 = bx - hx, x1 = bx + hx + 1, y0 = by - hy, y1 = by + hy + 1;
-    return ii(y1, x1) - ii(y0, x1) - ii(y1, x0) + ii(y0, x0);
-  };
   const double n_full = double(2 * outer + 1) * (2 * outer + 1) - double(2 * inner + 1) * (2 * inner + 1);
   *full_annulus_px = n_full * bin_area_px;
   const double full_var = k2 + ks / *full_annulus_px;
+  auto inflation_for = [&](double n) {
+    return static_cast<float>(std::sqrt((k2 + ks / (n * bin_area_px)) / full_var));
+  };
+  // Columns whose boxes fit along x: rows of box sums, then the ring over
+  // as many rows as fit along y (fewer near the top and bottom).
+  const int x_lo = outer, x_hi = bw - outer;
+  if (x_hi > x_lo) {
+    row_sums->create(2 * bh, bw);  // inner sums in rows [0, bh), outer in [bh, 2 bh)
+    for (int by = 0; by < bh; ++by) {
+      BoxRowSums(means[by], x_lo, x_hi, inner, outer, (*row_sums)[by], (*row_sums)[bh + by]);
+    }
+    std::vector<const float*> outer_rows(2 * static_cast<size_t>(outer) + 1);
+    std::vector<const float*> inner_rows(2 * static_cast<size_t>(inner) + 1);
+    for (int by = 0; by < bh; ++by) {
+      const int hy = std::min({outer, by, bh - 1 - by});
+      const int iy = std::min(inner, hy);
+      for (int r = 0; r <= 2 * hy; ++r) outer_rows[r] = (*row_sums)[bh + by - hy + r];
+      for (int r = 0; r <= 2 * iy; ++r) inner_rows[r] = (*row_sums)[by - iy + r];
+      const double n = double(2 * outer + 1) * (2 * hy + 1) - double(2 * inner + 1) * (2 * iy + 1);
+      RingMeanRow(outer_rows.data(), 2 * hy + 1, inner_rows.data(), 2 * iy + 1, static_cast<float>(1.0 / n),
+                  x_lo, x_hi, (*annulus)[by]);
+      const float f = hy == outer ? 1.0f : inflation_for(n);
+      std::fill((*inflation)[by] + x_lo, (*inflation)[by] + x_hi, f);
+    }
+  }
+  // The columns near the left and right edges (all of them in a frame
+  // narrower than the ring), over the shrunken boxes: from summed-area
+  // tables of the two strips of 2 outer + 1 columns their boxes stay in.
+  const int strip = std::min(bw, 2 * outer + 1);
+  cv::Mat1d left, right;
+  cv::integral(means.colRange(0, strip), left, CV_64F);
+  cv::integral(means.colRange(bw - strip, bw), right, CV_64F);
+  auto box = [&](int bx, int by, int hx, int hy) {
+    const bool is_left = bx - hx >= 0 && bx + hx < strip;
+    const cv::Mat1d& ii = is_left ? left : right;
+    const int c = is_left ? 0 : bw - strip;
+    const int x0 = bx - hx - c, x1 = bx + hx + 1 - c, y0 = by - hy, y1 = by + hy + 1;
+    return ii(y1, x1) - ii(y0, x1) - ii(y1, x0) + ii(y0, x0);
+  };
   for (int by = 0; by < bh; ++by) {
-    const bool interior_row = by >= outer && by + outer < bh;
     float* out = (*annulus)[by];
     float* infl = (*inflation)[by];
-    if (interior_row) {
-      // Fast path, no clipping: four corners of two boxes.
-      const double* o0 = ii[by - outer];
-      const double* o1 = ii[by + outer + 1];
-      const double* i0 = ii[by - inner];
-      const double* i1 = ii[by + inner + 1];
-      for (int bx = outer; bx + outer < bw; ++bx) {
-        const double so = o1[bx + outer + 1] - o0[bx + outer + 1] - o1[bx - outer] + o0[bx - outer];
-        const double si = i1[bx + inner + 1] - i0[bx + inner + 1] - i1[bx - inner] + i0[bx - inner];
-        out[bx] = static_cast<float>((so - si) / n_full);
-        infl[bx] = 1.0f;
-      }
-    }
     for (int bx = 0; bx < bw; ++bx) {
-      if (interior_row && bx >= outer && bx + outer < bw) {
-        bx = bw - outer - 1;
+      if (bx >= x_lo && bx < x_hi) {
+        bx = x_hi - 1;
         continue;
       }
       const int hx = std::min({outer, bx, bw - 1 - bx});
@@ -179,11 +282,11 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
       const double n = double(2 * hx + 1) * (2 * hy + 1) - double(2 * ix + 1) * (2 * iy + 1);
       if (n > 0.0) {
         out[bx] = static_cast<float>((box(bx, by, hx, hy) - box(bx, by, ix, iy)) / n);
-        infl[bx] = static_cast<float>(std::sqrt((k2 + ks / (n * bin_area_px)) / full_var));
+        infl[bx] = inflation_for(n);
       } else {
         // A one-bin-wide frame edge: the bin itself, and its noise.
         out[bx] = means(by, bx);
-        infl[bx] = static_cast<float>(std::sqrt((k2 + ks / bin_area_px) / full_var));
+        infl[bx] = inflation_for(1.0);
       }
     }
   }
@@ -733,7 +836,7 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   double annulus_px = 0.0;
   ClipBins(bin_means_, mesh_, options_.background.clip_sigma, bin, curvature_.get());
   AnnulusMeans(curvature_->clipped, inner, outer, double(bin) * bin, sum2 * sum2,
-               kernel_sum * kernel_sum, &bin_integral_, &annulus_, &inflation_, &annulus_px);
+               kernel_sum * kernel_sum, &annulus_row_sums_, &annulus_, &inflation_, &annulus_px);
   if (options_.curvature_box_bins > 0) {
     double m2 = 0.0;  // the 1-D kernel's second moment [px^2]
     for (int j = 0; j < taps; ++j) m2 += kernel_[j] * double(j - radius) * (j - radius);
@@ -926,18 +1029,28 @@ void CentroidDetector::FindPeaks() {
   const int height = mask_.rows;
   const int width = mask_.cols;
   const float threshold = static_cast<float>(options_.threshold_snr);
-  int component_base = 0;
-  for (int y = 0; y < height;) {
-    if (!row_hit_[y]) {
-      ++y;
-      continue;
+  // The rows that hold a hit, stacked with one empty row between bands of
+  // consecutive rows (no component joins two bands across it), labelled in
+  // one call: a frame has a few dozen short bands, and each call of its own
+  // costs more than its pixels.
+  compact_rows_.clear();
+  for (int y = 0; y < height; ++y) {
+    if (!row_hit_[y]) continue;
+    if (!compact_rows_.empty() && compact_rows_.back() != y - 1) compact_rows_.push_back(-1);
+    compact_rows_.push_back(y);
+  }
+  if (compact_rows_.empty()) return;
+  const int rows = static_cast<int>(compact_rows_.size());
+  compact_mask_.create(rows, width);
+  for (int r = 0; r < rows; ++r) {
+    if (compact_rows_[r] < 0) {
+      std::memset(compact_mask_[r], 0, width);
+    } else {
+      std::memcpy(compact_mask_[r], mask_[compact_rows_[r]], width);
     }
-    const int band_top = y;
-    while (y < height && row_hit_[y]) ++y;
-    const int band_rows = y - band_top;
-    const cv::Rect band(0, band_top, width, band_rows);
-    const int n = cv::connectedComponentsWithStats(mask_(band), labels_, stats_, centroids_, 8,
-                                                   CV_32S);
+  }
+  const int n = cv::connectedComponentsWithStats(compact_mask_, labels_, stats_, centroids_, 8, CV_32S);
+  {
     // Local maxima of each component (plateaus: the first pixel in raster
     // order wins, so the result is deterministic).
     std::vector<Peak> local;
@@ -950,16 +1063,17 @@ void CentroidDetector::FindPeaks() {
       local.clear();
       for (int ry = by; ry < by + bh; ++ry) {
         const int* lab = labels_.ptr<int>(ry);
-        const float* s = snr_rows_[band_top + ry];
+        const float* s = snr_rows_[compact_rows_[ry]];  // a component's rows are hit rows
         for (int rx = bx; rx < bx + bw; ++rx) {
           if (lab[rx] != label) continue;
           const float value = s[rx];
           bool is_max = true;
           for (int dy = -1; dy <= 1 && is_max; ++dy) {
             const int qy = ry + dy;
-            if (qy < 0 || qy >= band_rows) continue;
+            // A separator row, or none: no pixel of this component.
+            if (qy < 0 || qy >= rows || compact_rows_[qy] < 0) continue;
             const int* qlab = labels_.ptr<int>(qy);
-            const float* qs = snr_rows_[band_top + qy];
+            const float* qs = snr_rows_[compact_rows_[qy]];
             for (int dx = -1; dx <= 1; ++dx) {
               const int qx = rx + dx;
               if ((dx == 0 && dy == 0) || qx < 0 || qx >= width || qlab[qx] != label) continue;
@@ -973,9 +1087,9 @@ void CentroidDetector::FindPeaks() {
           if (is_max) {
             Peak p;
             p.x = rx;
-            p.y = band_top + ry;
+            p.y = compact_rows_[ry];
             p.snr = value;
-            p.component = component_base + label;
+            p.component = label;
             local.push_back(p);
           }
         }
@@ -1011,7 +1125,6 @@ void CentroidDetector::FindPeaks() {
       }
       peaks_.insert(peaks_.end(), kept.begin(), kept.end());
     }
-    component_base += n;
   }
   std::stable_sort(peaks_.begin(), peaks_.end(),
                    [](const Peak& a, const Peak& b) { return a.snr > b.snr; });

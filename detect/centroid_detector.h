@@ -215,10 +215,12 @@ class CentroidDetector {
   std::vector<float> background_row_, inflation_row_, bin_rows_, noise_rows_, bin_scratch_;
   cv::Mat1f bin_means_, annulus_, inflation_;
   int annulus_inner_bins_ = 0, annulus_outer_bins_ = 0;
-  cv::Mat1d bin_integral_;
+  cv::Mat1f annulus_row_sums_;     // box sums of the bin rows (AnnulusMeans)
   std::vector<int> bin_index_;
   std::vector<float> bin_weight_;
   cv::Mat labels_, stats_, centroids_;
+  cv::Mat1b compact_mask_;         // the hit rows, bands apart (FindPeaks)
+  std::vector<int> compact_rows_;  // frame row of each compact row (-1: separator)
   std::vector<Peak> peaks_;
   std::vector<const Peak*> neighbours_;
   PsfWindow window_;
