@@ -11,8 +11,9 @@
 // a linearized fit moves by S c with S = (A' A)^-1 A' A_c, so its error
 // covariance is P + S C S' (Schmidt's consider covariance, as orbit
 // determination treats station-position and measurement-bias errors).
-// A and A_c are whitened like the fit's residuals: per observation by its
-// square-root information, then by the correlated error model
+// A and A_c are whitened like the fit's residuals: per observation by
+// ResidualWhitening (the observations need their motion axes), then by
+// the correlated error model
 // (estimate/error_model.h) when there is one.
 //
 // Approximations: A_c is not Huber-weighted (with a systematic error the

@@ -188,13 +188,15 @@ double NormalPointLength(const std::vector<Observation>& observations, const Err
   if (!(options.normal_point_s > 0.0)) return 0.0;
   int num_cameras = 0;
   for (const Observation& o : observations) num_cameras = std::max(num_cameras, o.camera_index + 1);
-  double length = options.normal_point_s;
+  const int min_points = std::max(1, options.min_normal_points);
+  double length = options.normal_point_s, step = 0.0;
   for (const std::vector<size_t>& sequence : SequencesByCamera(observations, num_cameras)) {
-    if (sequence.size() < 2) continue;
+    if (static_cast<int>(sequence.size()) < std::max(2, min_points)) continue;
     const double span = observations[sequence.back()].t_s - observations[sequence.front()].t_s;
-    length = std::min(length, span / std::max(1, options.min_normal_points));
+    length = std::min(length, span / min_points);
+    step = std::max(step, span / static_cast<double>(sequence.size() - 1));  // mean frame step
   }
-  return length;
+  return std::max(length, step);
 }
 
 NormalPoints MakeNormalPoints(const std::vector<Observation>& observations, double block_s) {

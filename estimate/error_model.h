@@ -61,7 +61,10 @@
 // oscillates about zero as the target crosses pixels (~0.6 s per pixel on
 // paper.yaml) and a Gauss-Markov process cannot anticorrelate, so per
 // frame, or on blocks of a few crossings, it is taken for slow error.
-// Blocks of 5 s (~8 pixels crossed) leave ~6 % of it.
+// Blocks of 10 s (~16 pixels crossed) leave none of it that the truth
+// shows, 5 s blocks ~6 % (on 24 seeds of paper.yaml the mean NEES, 6 if
+// the covariance is honest, is 4.59, 4.67 and 4.98 with 3, 5 and 10 s
+// blocks: the longer, the nearer the along-track plateau).
 #pragma once
 
 #include <Eigen/Core>
@@ -105,20 +108,24 @@ struct ErrorModelOptions {
   double min_white_variance = 0.05;  // floor, so the whitening stays well posed
   int max_reml_iterations = 40;
   // [s] block length of the normal points the model is fitted on (0: each
-  // observation): several pixel crossings of the target, shorter than the
-  // correlation of the clutter it crosses.
-  double normal_point_s = 5.0;
-  // A short window shortens the blocks to give each camera at least this
+  // observation): many pixel crossings of the target, short against the
+  // trajectory's own time scales (its Jacobian is constant over a block to
+  // first order).
+  double normal_point_s = 10.0;
+  // A short window shortens the blocks to give each camera about this
   // many points per axis (NormalPointLength): the model's three parameters
   // per axis are then fitted to enough of them (with 12 points of 5 s in a
   // 60 s window, their variances scatter by 40 % and the covariance with
-  // them; measured on paper.yaml, 12 seeds: mean NEES 11 with first:60, 4.9 with
-  // ~1 s blocks).
+  // them; measured on paper.yaml, 12 seeds: mean NEES 11 with first:60,
+  // 4.9 with ~1 s blocks).
   int min_normal_points = 50;
 };
 
 // The normal-point length for `observations`: options.normal_point_s, or
-// less, so that the camera with the shortest span has min_normal_points.
+// less, so that each camera with at least min_normal_points observations
+// has about that many points (a camera with fewer cannot be fitted per
+// axis anyway and does not shorten the others'); never shorter than the
+// cameras' frame step.
 double NormalPointLength(const std::vector<Observation>& observations, const ErrorModelOptions& options);
 
 // Normal points of a sequence of observations: per camera, consecutive
@@ -141,9 +148,10 @@ ErrorModel EstimateErrorModel(const std::vector<Observation>& observations,
                               const ErrorModelOptions& options = {});
 
 // Applies Sigma^-1/2 of the model to rows already whitened per observation:
-// `rows` has 2 rows per observation (its whitened u and v), in the order of
-// `observations`, and any number of columns (residuals, Jacobian columns);
-// each camera's u rows and v rows form a sequence in time order. A white
+// `rows` has 2 rows per observation (ResidualWhitening's along and across
+// axes), in the order of `observations`, and any number of columns
+// (residuals, Jacobian columns); each camera's along rows and across rows
+// form a sequence in time order. A white
 // model leaves the rows as they are. `log_det_sigma`, when set, receives
 // log det Sigma (0 for a white model).
 void WhitenSequences(const ErrorModel& model, const std::vector<Observation>& observations,

@@ -284,6 +284,7 @@ std::vector<Observation> ReadObservationsCsv(const fs::path& path,
     o.covariance << table.Number(i, c_uu), table.Number(i, c_uv), table.Number(i, c_uv), table.Number(i, c_vv);
     out.push_back(o);
   }
+  AssignMotionAxes(&out);  // the axes a fitted error model is on, from the same pixels
   return out;
 }
 

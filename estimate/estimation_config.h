@@ -17,7 +17,8 @@
 //                                     #   (estimate/error_model.h); the paper
 //                                     #   baseline is always white
 //     error_model_max_lag_s: 30       # longest residual lag the model is fitted to
-//     error_model_normal_point_s: 5   # [s] normal points the model is fitted on (0: per frame)
+//     error_model_normal_point_s: 10  # [s] normal points the model is fitted on (0: per frame),
+//                                     #   shorter when a camera would have fewer than 50
 //     light_time: true                # model switches (default: as the scenario's
 //     aberration: true                #   line_of_sight section, i.e. the truth's)
 //

@@ -24,7 +24,7 @@ struct Observation {
   double motion_angle_rad = 0.0;
 };
 
-// Upper-triangular W with W^T W = covariance^-1.
+// Lower-triangular W = L^-1 (covariance = L L^T): W^T W = covariance^-1.
 Eigen::Matrix2d SqrtInformation(const Eigen::Matrix2d& covariance);
 
 // R W: the whitened residual (unit covariance, as with W alone) in the
@@ -39,7 +39,7 @@ Eigen::Matrix2d ResidualWhitening(const Observation& observation);
 // Sets motion_angle_rad of every observation from its camera's own
 // observations about one second before and after (the measured pixels:
 // nothing but the data), the direction of W (pixel(t + 1 s) - pixel(t - 1 s)).
-// A camera with a single observation keeps angle 0.
+// A camera with a single observation keeps the angle it has.
 void AssignMotionAxes(std::vector<Observation>* observations);
 
 // Which part of the flight after burn-out to fit.

@@ -43,7 +43,7 @@ struct EstimateOptions {
   InitialGuessOptions initial;
   // The centroid errors' time correlation (estimate/error_model.h): white
   // takes the detector's covariances as they are; gauss_markov fits a
-  // white + Gauss-Markov model per camera to the residuals of the white fit
+  // white + Gauss-Markov model per camera and motion axis to the residuals of the white fit
   // and refines the state by generalized least squares with it, so that the
   // covariance counts correlated errors once, not once per frame.
   enum class ErrorModelKind { kWhite, kGaussMarkov };

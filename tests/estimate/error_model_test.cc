@@ -263,5 +263,41 @@ TEST(ErrorModel, NormalPointsDoNotCountAPixelPhaseOscillationAsSlowError) {
   EXPECT_GT(predicted_per_frame / truth, 1.3);
 }
 
+// The normal-point length: the default over a long window, shorter over a
+// short one (about min_normal_points per camera), not pulled down by a
+// camera too short to be fitted per axis, never below the frame step.
+TEST(ErrorModel, NormalPointLengthFollowsTheWindow) {
+  auto frames = [](int camera, double t0, int count, double step) {
+    std::vector<Observation> out;
+    for (int k = 0; k < count; ++k) {
+      Observation o;
+      o.camera_index = camera;
+      o.t_s = t0 + step * k;
+      out.push_back(o);
+    }
+    return out;
+  };
+  ErrorModelOptions options;  // 10 s, 50 points
+  std::vector<Observation> obs = frames(0, 0.0, 6000, 0.1);
+  const std::vector<Observation> other = frames(1, 0.05, 6000, 0.1);
+  obs.insert(obs.end(), other.begin(), other.end());
+  EXPECT_DOUBLE_EQ(NormalPointLength(obs, options), 10.0);
+  // A third camera that saw the target for 2 s.
+  const std::vector<Observation> brief = frames(2, 100.0, 20, 0.1);
+  obs.insert(obs.end(), brief.begin(), brief.end());
+  EXPECT_DOUBLE_EQ(NormalPointLength(obs, options), 10.0);
+  // 60 s of frames: 1.2 s points.
+  const std::vector<Observation> minute = frames(0, 0.0, 601, 0.1);
+  EXPECT_NEAR(NormalPointLength(minute, options), 1.2, 1e-12);
+  // Sparse frames: the blocks are at least one frame step.
+  options.min_normal_points = 20;
+  const std::vector<Observation> sparse = frames(0, 0.0, 25, 2.0);
+  EXPECT_NEAR(NormalPointLength(sparse, options), 2.4, 1e-12);
+  options.min_normal_points = 50;
+  EXPECT_DOUBLE_EQ(NormalPointLength(sparse, options), 10.0);  // too few to shorten for
+  options.normal_point_s = 0.0;
+  EXPECT_EQ(NormalPointLength(minute, options), 0.0);
+}
+
 }  // namespace
 }  // namespace irtrack::estimate

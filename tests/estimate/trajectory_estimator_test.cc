@@ -3,8 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 
+#include "estimate/estimate_io.h"
 #include "estimate/estimation_run.h"
 #include "estimate/evaluation/report.h"
 #include "tests/estimate/estimate_fixture.h"
@@ -180,6 +185,10 @@ TEST(TrajectoryEstimator, CorrelatedErrorsAreCountedOnceNotPerFrame) {
   const testutil::ReferenceWorld& world = testutil::PaperWorld();
   EstimationConfig gauss_markov;
   gauss_markov.drag = EstimationConfig::Drag::kVehicle;
+  // 5 s normal points (not the default 10 s): half the 10 s correlation
+  // time drawn below, so the points resolve it and the check of the fitted
+  // variance below is exact.
+  gauss_markov.solver.error_model_options.normal_point_s = 5.0;
   EstimationConfig white = gauss_markov;
   white.solver.error_model = EstimateOptions::ErrorModelKind::kWhite;
   const BurnoutEstimate burnout{world.truth.BurnoutTime(), 0.05};
@@ -238,6 +247,56 @@ TEST(TrajectoryEstimator, CorrelatedErrorsAreCountedOnceNotPerFrame) {
   EXPECT_NEAR(variance_ratio, 1.0, 0.2);
   EXPECT_GT(nees_white, 3.0 * nees_gm);
   EXPECT_LT(nees_gm, 12.0);
+}
+
+// estimate.yaml keeps each camera's along and across models, and still
+// reads the files written before them (one model per camera, both axes).
+TEST(EstimateYaml, ErrorModelRoundTripsPerAxisAndReadsTheOneModelFormat) {
+  const testutil::ReferenceWorld& world = testutil::PaperWorld();
+  EstimationConfig config;
+  config.drag = EstimationConfig::Drag::kVehicle;
+  std::mt19937_64 rng(31);
+  const std::vector<Track> tracks = testutil::SyntheticTracks(world, 0.0, 1e9, 0.05, &rng, 0.03, 10.0);
+  const EstimationResult r = RunEstimation(tracks, world.cameras, {world.truth.BurnoutTime(), 0.05}, config,
+                                           world.file.sim, "subpixel");
+  ASSERT_TRUE(r.IsUsable()) << r.Failure();
+  ASSERT_FALSE(r.estimate.error_model.IsWhite());
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "estimate_yaml_round_trip";
+  std::filesystem::create_directories(dir);
+  const std::string text = EstimateYaml(r);
+  {
+    std::ofstream(dir / "new.yaml") << text;
+  }
+  const StoredEstimate stored = ReadEstimateYaml(dir / "new.yaml");
+  ASSERT_EQ(stored.error_model.cameras.size(), r.estimate.error_model.cameras.size());
+  EXPECT_EQ(stored.error_model.normal_point_s, r.estimate.error_model.normal_point_s);
+  for (size_t c = 0; c < stored.error_model.cameras.size(); ++c) {
+    for (int a = 0; a < 2; ++a) {
+      const AxisErrorModel& got = stored.error_model.cameras[c].axis(a);
+      const AxisErrorModel& want = r.estimate.error_model.cameras[c].axis(a);
+      EXPECT_NEAR(got.white_variance, want.white_variance, 1e-9 * want.white_variance);
+      EXPECT_NEAR(got.correlated_variance, want.correlated_variance, 1e-9 * want.correlated_variance + 1e-15);
+      EXPECT_NEAR(got.correlation_time_s, want.correlation_time_s, 1e-9 * want.correlation_time_s);
+    }
+  }
+  // The one-model format: each camera's along model as its flat keys.
+  YAML::Node node = YAML::Load(text);
+  for (YAML::Node camera : node["error_model"]["cameras"]) {
+    for (const char* key : {"white_sigma", "correlated_sigma", "correlation_time_s"}) camera[key] = camera["along"][key];
+    camera.remove("along");
+    camera.remove("across");
+  }
+  {
+    std::ofstream(dir / "old.yaml") << YAML::Dump(node);
+  }
+  const StoredEstimate old = ReadEstimateYaml(dir / "old.yaml");
+  ASSERT_EQ(old.error_model.cameras.size(), r.estimate.error_model.cameras.size());
+  for (size_t c = 0; c < old.error_model.cameras.size(); ++c) {
+    const AxisErrorModel& along = r.estimate.error_model.cameras[c].along;
+    for (int a = 0; a < 2; ++a) {
+      EXPECT_NEAR(old.error_model.cameras[c].axis(a).white_variance, along.white_variance, 1e-9 * along.white_variance);
+    }
+  }
 }
 
 }  // namespace
