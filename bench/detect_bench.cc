@@ -130,15 +130,27 @@ void BM_DetectReference(benchmark::State& state) {
   const auto& frames = r.frames[static_cast<size_t>(state.range(0))];
   CentroidDetector detector(DetectOptions{});
   size_t k = 0, detections = 0, fitted = 0, n = 0;
+  DetectStageTimes sum;
   for (auto _ : state) {
     auto d = detector.Detect(frames[k++ % frames.size()], r.info);
     detections += d.size();
     fitted += static_cast<size_t>(detector.last_source_count());
+    const DetectStageTimes& t = detector.last_stage_times();
+    sum.background_ms += t.background_ms;
+    sum.filter_ms += t.filter_ms;
+    sum.peaks_ms += t.peaks_ms;
+    sum.measure_ms += t.measure_ms;
     ++n;
     benchmark::DoNotOptimize(d);
   }
-  state.counters["detections"] = static_cast<double>(detections) / std::max<size_t>(1, n);
-  state.counters["sources_fit"] = static_cast<double>(fitted) / std::max<size_t>(1, n);
+  const double per = 1.0 / static_cast<double>(std::max<size_t>(1, n));
+  state.counters["detections"] = static_cast<double>(detections) * per;
+  state.counters["sources_fit"] = static_cast<double>(fitted) * per;
+  // Where the time goes, ms per frame (wall, steady clock).
+  state.counters["background_ms"] = sum.background_ms * per;
+  state.counters["filter_ms"] = sum.filter_ms * per;
+  state.counters["peaks_ms"] = sum.peaks_ms * per;
+  state.counters["measure_ms"] = sum.measure_ms * per;
 }
 BENCHMARK(BM_DetectReference)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 #endif

@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -1041,24 +1042,53 @@ void CentroidDetector::FindPeaks() {
   }
   if (compact_rows_.empty()) return;
   const int rows = static_cast<int>(compact_rows_.size());
-  compact_mask_.create(rows, width);
+  // The mask and the labels are the first rows of buffers as tall as any
+  // frame's stack (hit rows and separators, < 2 heights): a buffer sized
+  // to each frame's rows would be fresh memory, and its page faults cost
+  // more than the labelling.
+  if (compact_mask_buffer_.rows < 2 * height || compact_mask_buffer_.cols != width) {
+    compact_mask_buffer_.create(2 * height, width);
+    labels_buffer_.create(2 * height, width);
+  }
+  cv::Mat1b compact = compact_mask_buffer_.rowRange(0, rows);
+  labels_ = labels_buffer_.rowRange(0, rows);
   for (int r = 0; r < rows; ++r) {
     if (compact_rows_[r] < 0) {
-      std::memset(compact_mask_[r], 0, width);
+      std::memset(compact[r], 0, width);
     } else {
-      std::memcpy(compact_mask_[r], mask_[compact_rows_[r]], width);
+      std::memcpy(compact[r], mask_[compact_rows_[r]], width);
     }
   }
-  const int n = cv::connectedComponentsWithStats(compact_mask_, labels_, stats_, centroids_, 8, CV_32S);
+  // Labels only: OpenCV's statistics pass costs 8x the labelling itself
+  // (0.76 against 0.095 ms on 84 x 1280 rows); the boxes come from one scan
+  // of the few set pixels.
+  const int n = cv::connectedComponents(compact, labels_, 8, CV_32S);
+  boxes_.assign(static_cast<size_t>(n), cv::Rect());
+  for (int r = 0; r < rows; ++r) {
+    const unsigned char* m = compact[r];
+    const int* lab = labels_.ptr<int>(r);
+    for (int x = 0; x < width; ++x) {
+      if (!m[x]) continue;
+      cv::Rect& b = boxes_[static_cast<size_t>(lab[x])];
+      if (b.width == 0) {
+        b = cv::Rect(x, r, 1, 1);
+      } else {
+        const int x0 = std::min(b.x, x), x1 = std::max(b.x + b.width, x + 1);
+        b.x = x0;
+        b.width = x1 - x0;
+        b.height = r + 1 - b.y;  // rows are scanned in order
+      }
+    }
+  }
   {
     // Local maxima of each component (plateaus: the first pixel in raster
     // order wins, so the result is deterministic).
     std::vector<Peak> local;
     for (int label = 1; label < n; ++label) {
-      const int bx = stats_.at<int>(label, cv::CC_STAT_LEFT);
-      const int by = stats_.at<int>(label, cv::CC_STAT_TOP);
-      const int bw = stats_.at<int>(label, cv::CC_STAT_WIDTH);
-      const int bh = stats_.at<int>(label, cv::CC_STAT_HEIGHT);
+      const int bx = boxes_[static_cast<size_t>(label)].x;
+      const int by = boxes_[static_cast<size_t>(label)].y;
+      const int bw = boxes_[static_cast<size_t>(label)].width;
+      const int bh = boxes_[static_cast<size_t>(label)].height;
       if (bw > options_.max_component_extent_px || bh > options_.max_component_extent_px) continue;
       local.clear();
       for (int ry = by; ry < by + bh; ++ry) {
@@ -1446,17 +1476,26 @@ std::vector<Detection> CentroidDetector::Detect(const cv::Mat1w& frame, const Fr
                      std::to_string(info.exclusion_mask->cols) + "x" + std::to_string(info.exclusion_mask->rows) +
                      ", the frame " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows));
   }
+  using Clock = std::chrono::steady_clock;
+  auto lap = [last = Clock::now()](double* ms) mutable {
+    const Clock::time_point now = Clock::now();
+    *ms = std::chrono::duration<double, std::milli>(now - last).count();
+    last = now;
+  };
   // The bins serve both the noise mesh and the matched filter's local
   // background (one pass over the frame).
   BinMeans(frame, options_.background.bin_px, &bin_means_, &bin_scratch_);
   EstimateBackgroundFromBins(frame, bin_means_, options_.background.bin_px, options_.background,
                              &mesh_);
+  lap(&stage_times_.background_ms);
   MatchedFilterAndThreshold(frame, info.psf_sigma_px);
   // The excluded pixels leave the threshold mask before the components are
   // labelled: no peak there, and no component that a source next to the
   // band would share with the band's ridge.
   if (exclude) mask_.setTo(0, *info.exclusion_mask);
+  lap(&stage_times_.filter_ms);
   FindPeaks();
+  lap(&stage_times_.peaks_ms);
   last_source_count_ = static_cast<int>(peaks_.size());
   std::vector<Detection> detections;
   detections.reserve(peaks_.size());
@@ -1479,6 +1518,7 @@ std::vector<Detection> CentroidDetector::Detect(const cv::Mat1w& frame, const Fr
   }
   std::stable_sort(detections.begin(), detections.end(),
                    [](const Detection& a, const Detection& b) { return a.flux_e > b.flux_e; });
+  lap(&stage_times_.measure_ms);
   return detections;
 }
 

@@ -25,9 +25,9 @@
 //     writes the SNR image; its measured spread per mesh cell (robust, >= 1)
 //     then scales the threshold (calibrate_snr), so clutter the annulus
 //     leaves and noise the pixel model misses do not become detections.
-//  3. Connected components (cv::connectedComponentsWithStats, 8-connected)
-//     of the mask, only in the bands of rows that hold a hit; in each, the
-//     local maxima of the filtered SNR, split into separate sources when the
+//  3. Connected components (cv::connectedComponents, 8-connected) of the
+//     mask, only in the rows that hold a hit (stacked, bands apart); in
+//     each, the local maxima of the filtered SNR, split into sources when the
 //     filtered SNR dips between them by deblend_min_dip_snr (flag: blended;
 //     each then fits only the pixels nearer to it than to its neighbours).
 //  4. For each source, a PSF fit with Ceres (detect/psf_fit.h) in a window of
@@ -153,6 +153,15 @@ struct DetectOptions {
 // thread). Not thread-safe; DetectCentroids() makes a temporary one.
 struct CurvatureScratch;
 
+// Wall time of the stages of the last Detect() call [ms] (steady clock; for
+// benchmarks and profiling: bench/detect_bench prints them).
+struct DetectStageTimes {
+  double background_ms = 0.0;  // bin means and the noise mesh
+  double filter_ms = 0.0;      // local background, matched filter, threshold, calibration
+  double peaks_ms = 0.0;       // connected components, local maxima, deblending
+  double measure_ms = 0.0;     // windows, artefact tests, PSF fits
+};
+
 class CentroidDetector {
  public:
   explicit CentroidDetector(const DetectOptions& options);
@@ -170,6 +179,7 @@ class CentroidDetector {
   const std::vector<float>& snr_calibration() const { return calibration_; }
   // Number of sources handed to the fit in the last frame.
   int last_source_count() const { return last_source_count_; }
+  const DetectStageTimes& last_stage_times() const { return stage_times_; }
 
  private:
   struct Peak {
@@ -218,13 +228,16 @@ class CentroidDetector {
   cv::Mat1f annulus_row_sums_;     // box sums of the bin rows (AnnulusMeans)
   std::vector<int> bin_index_;
   std::vector<float> bin_weight_;
-  cv::Mat labels_, stats_, centroids_;
-  cv::Mat1b compact_mask_;         // the hit rows, bands apart (FindPeaks)
+  cv::Mat labels_;
+  std::vector<cv::Rect> boxes_;    // bounding box of each label (compact rows)
+  cv::Mat1b compact_mask_buffer_;  // the hit rows, bands apart (FindPeaks)
+  cv::Mat1i labels_buffer_;        // labels_ is its first rows
   std::vector<int> compact_rows_;  // frame row of each compact row (-1: separator)
   std::vector<Peak> peaks_;
   std::vector<const Peak*> neighbours_;
   PsfWindow window_;
   int last_source_count_ = 0;
+  DetectStageTimes stage_times_;
   double annulus_px_ = 1.0;  // pixels in the full annulus
   double neighbour_ratio_ = 0.0;
   double neighbour_ratio_sigma_px_ = -1.0;
