@@ -1043,9 +1043,8 @@ void CentroidDetector::FindPeaks() {
   if (compact_rows_.empty()) return;
   const int rows = static_cast<int>(compact_rows_.size());
   // The mask and the labels are the first rows of buffers as tall as any
-  // frame's stack (hit rows and separators, < 2 heights): a buffer sized
-  // to each frame's rows would be fresh memory, and its page faults cost
-  // more than the labelling.
+  // frame's stack (hit rows and separators, < 2 heights), allocated once
+  // per frame size rather than each time the number of hit rows changes.
   if (compact_mask_buffer_.rows < 2 * height || compact_mask_buffer_.cols != width) {
     compact_mask_buffer_.create(2 * height, width);
     labels_buffer_.create(2 * height, width);
