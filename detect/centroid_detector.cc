@@ -796,7 +796,7 @@ void DetectOptions::Validate() const {
   CheckRange("sharp_reject_sigma", sharp_reject_sigma, 0.0, 1e6);
   CheckRange("max_sources_per_frame", max_sources_per_frame, 1, 100000);
   CheckRange("max_component_extent_px", max_component_extent_px, 4, 100000);
-  CheckRange("limb_exclusion_px", limb_exclusion_px, 0, 100000);
+  CheckRange("limb_exclusion_px", limb_exclusion_px, 0, kMaxLimbExclusionPx);
   CheckRange("curvature_box_bins", curvature_box_bins, 0, 64);
   CheckRange("shape_chi2_sigma", shape_chi2_sigma, 0.0, 1e6);
 }

@@ -140,6 +140,7 @@ struct DetectOptions {
   // reported, for cameras whose pose is known (detect/limb_mask.h; applied
   // by the callers that build FrameInfo::exclusion_mask; 0: none).
   int limb_exclusion_px = 32;
+  static constexpr int kMaxLimbExclusionPx = 100000;  // Validate's bound (irtrack score's too)
   // Half-width [bins] of the boxes that measure the background's curvature
   // (second derivatives), removed from the annulus mean so clutter peaks
   // and ridges do not become detections; 0 turns the correction off.

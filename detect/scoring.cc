@@ -298,9 +298,9 @@ void EmitStats(YAML::Emitter& out, const CentroidStats& s) {
 }  // namespace
 
 void ScoreOptions::Validate() const {
-  if (limb_exclusion_px < 0 || limb_exclusion_px > 100000) {
-    throw ConfigError("--limb-exclusion-px = " + std::to_string(limb_exclusion_px) +
-                      " must be in [0, 100000] (as irtrack detect's)");
+  if (limb_exclusion_px < 0 || limb_exclusion_px > DetectOptions::kMaxLimbExclusionPx) {
+    throw ConfigError("--limb-exclusion-px = " + std::to_string(limb_exclusion_px) + " must be in [0, " +
+                      std::to_string(DetectOptions::kMaxLimbExclusionPx) + "] (as irtrack detect's)");
   }
   if (!(std::isfinite(match_gate_px) && match_gate_px > 0.0)) {
     throw ConfigError("--gate-px = " + FormatNumber(match_gate_px) + " must be positive");

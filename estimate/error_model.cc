@@ -17,22 +17,6 @@ namespace irtrack::estimate {
 
 namespace {
 
-// Observation indices of one camera in time order.
-std::vector<std::vector<size_t>> SequencesByCamera(const std::vector<Observation>& observations,
-                                                   int num_cameras) {
-  std::vector<std::vector<size_t>> sequences(static_cast<size_t>(std::max(num_cameras, 0)));
-  for (size_t i = 0; i < observations.size(); ++i) {
-    const int c = observations[i].camera_index;
-    IRTRACK_CHECK(c >= 0 && c < num_cameras) << "camera index " << c;
-    sequences[static_cast<size_t>(c)].push_back(i);
-  }
-  for (std::vector<size_t>& s : sequences) {
-    std::stable_sort(s.begin(), s.end(),
-                     [&](size_t a, size_t b) { return observations[a].t_s < observations[b].t_s; });
-  }
-  return sequences;
-}
-
 struct LagBin {
   double sum_product = 0.0;
   double sum_lag = 0.0;
@@ -186,11 +170,9 @@ void WhitenSequences(const ErrorModel& model, const std::vector<Observation>& ob
 
 double NormalPointLength(const std::vector<Observation>& observations, const ErrorModelOptions& options) {
   if (!(options.normal_point_s > 0.0)) return 0.0;
-  int num_cameras = 0;
-  for (const Observation& o : observations) num_cameras = std::max(num_cameras, o.camera_index + 1);
   const int min_points = std::max(1, options.min_normal_points);
   double length = options.normal_point_s, step = 0.0;
-  for (const std::vector<size_t>& sequence : SequencesByCamera(observations, num_cameras)) {
+  for (const std::vector<size_t>& sequence : SequencesByCamera(observations, CameraCount(observations))) {
     if (static_cast<int>(sequence.size()) < std::max(2, min_points)) continue;
     const double span = observations[sequence.back()].t_s - observations[sequence.front()].t_s;
     length = std::min(length, span / min_points);
@@ -201,15 +183,13 @@ double NormalPointLength(const std::vector<Observation>& observations, const Err
 
 NormalPoints MakeNormalPoints(const std::vector<Observation>& observations, double block_s) {
   IRTRACK_CHECK(block_s >= 0.0) << "normal point length " << block_s;
-  int num_cameras = 0;
-  for (const Observation& o : observations) num_cameras = std::max(num_cameras, o.camera_index + 1);
   struct Block {
     double first_t, sum_t;
     int camera;
     std::vector<size_t> members;
   };
   std::vector<Block> blocks;
-  for (const std::vector<size_t>& sequence : SequencesByCamera(observations, num_cameras)) {
+  for (const std::vector<size_t>& sequence : SequencesByCamera(observations, CameraCount(observations))) {
     for (const size_t i : sequence) {
       const Observation& o = observations[i];
       if (blocks.empty() || blocks.back().camera != o.camera_index || !(o.t_s - blocks.back().first_t < block_s)) {

@@ -38,17 +38,30 @@ Eigen::Matrix2d ResidualWhitening(const Observation& observation) {
   return rotation * SqrtInformation(observation.covariance);
 }
 
+int CameraCount(const std::vector<Observation>& observations) {
+  int n = 0;
+  for (const Observation& o : observations) n = std::max(n, o.camera_index + 1);
+  return n;
+}
+
+std::vector<std::vector<size_t>> SequencesByCamera(const std::vector<Observation>& observations,
+                                                   int num_cameras) {
+  std::vector<std::vector<size_t>> sequences(static_cast<size_t>(std::max(num_cameras, 0)));
+  for (size_t i = 0; i < observations.size(); ++i) {
+    const int c = observations[i].camera_index;
+    IRTRACK_CHECK(c >= 0 && c < num_cameras) << "camera index " << c;
+    sequences[static_cast<size_t>(c)].push_back(i);
+  }
+  for (std::vector<size_t>& s : sequences) {
+    std::stable_sort(s.begin(), s.end(),
+                     [&](size_t a, size_t b) { return observations[a].t_s < observations[b].t_s; });
+  }
+  return sequences;
+}
+
 void AssignMotionAxes(std::vector<Observation>* observations) {
   std::vector<Observation>& obs = *observations;
-  int num_cameras = 0;
-  for (const Observation& o : obs) num_cameras = std::max(num_cameras, o.camera_index + 1);
-  for (int c = 0; c < num_cameras; ++c) {
-    std::vector<size_t> sequence;
-    for (size_t i = 0; i < obs.size(); ++i) {
-      if (obs[i].camera_index == c) sequence.push_back(i);
-    }
-    std::stable_sort(sequence.begin(), sequence.end(),
-                     [&](size_t a, size_t b) { return obs[a].t_s < obs[b].t_s; });
+  for (const std::vector<size_t>& sequence : SequencesByCamera(obs, CameraCount(obs))) {
     if (sequence.size() < 2) continue;
     size_t lo = 0, hi = 0;  // the sequence's first and last within the half-span
     for (size_t k = 0; k < sequence.size(); ++k) {

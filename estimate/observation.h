@@ -36,6 +36,14 @@ Eigen::Matrix2d SqrtInformation(const Eigen::Matrix2d& covariance);
 // time correlations.
 Eigen::Matrix2d ResidualWhitening(const Observation& observation);
 
+// 1 + the largest camera_index (0 for none).
+int CameraCount(const std::vector<Observation>& observations);
+
+// Indices of each camera's observations (cameras 0 .. num_cameras - 1), in
+// time order, stable for equal times.
+std::vector<std::vector<size_t>> SequencesByCamera(const std::vector<Observation>& observations,
+                                                   int num_cameras);
+
 // Sets motion_angle_rad of every observation from its camera's own
 // observations about one second before and after (the measured pixels:
 // nothing but the data), the direction of W (pixel(t + 1 s) - pixel(t - 1 s)).
