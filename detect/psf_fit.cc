@@ -1,9 +1,12 @@
 // SPDX-License-Identifier: MIT
 #include "detect/psf_fit.h"
 
+#include <ceres/tiny_solver.h>
+
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "detect/psf_model.h"
 
@@ -19,27 +22,80 @@ constexpr int kCentroidMaxIterations = 20;
 // is far below the noise of any parameter.
 constexpr double kFitTolerance = 1e-10;
 
-// r = b / sigma_b: the prior on the residual background (parameter 3).
-class BackgroundPrior : public ceres::CostFunction {
+// The whitened residuals of a window and the prior on its residual
+// background (parameter 3, r = b / sigma_b, last) as one function of the
+// parameters, for Ceres' TinySolver: a dense Levenberg-Marquardt for a few
+// parameters, without ceres::Problem's per-solve setup (a 7 x 7 window:
+// ~75 us per fit with two ceres::Solve, ~10 us with TinySolver).
+class WindowFunction {
  public:
-  BackgroundPrior(double sigma_e, int num_params) : inv_sigma_(1.0 / sigma_e), np_(num_params) {
-    set_num_residuals(1);
-    mutable_parameter_block_sizes()->push_back(num_params);
-  }
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override {
-    residuals[0] = parameters[0][3] * inv_sigma_;
-    if (jacobians != nullptr && jacobians[0] != nullptr) {
-      for (int i = 0; i < np_; ++i) jacobians[0][i] = 0.0;
-      jacobians[0][3] = inv_sigma_;
+  using Scalar = double;
+  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = Eigen::Dynamic };
+
+  // prior_sigma_e <= 0: no prior.
+  WindowFunction(const PsfWindowCost& cost, double prior_sigma_e)
+      : cost_(cost),
+        inv_prior_sigma_(prior_sigma_e > 0.0 ? 1.0 / prior_sigma_e : 0.0),
+        pixels_(cost.num_residuals()) {}
+  int NumResiduals() const { return pixels_ + (inv_prior_sigma_ > 0.0 ? 1 : 0); }
+  int NumParameters() const { return cost_.num_params(); }
+
+  // jacobian: column-major, NumResiduals() x NumParameters(), or null.
+  bool operator()(const double* params, double* residuals, double* jacobian) const {
+    const int np = NumParameters(), nr = NumResiduals();
+    const double* blocks[] = {params};
+    row_major_.resize(static_cast<size_t>(pixels_) * np);
+    double* jacobian_blocks[] = {row_major_.data()};
+    if (!cost_.Evaluate(blocks, residuals, jacobian != nullptr ? jacobian_blocks : nullptr)) {
+      // A trial step TinySolver cannot evaluate (sigma <= 0): a residual it
+      // rejects, never values left from before.
+      std::fill(residuals, residuals + nr, std::numeric_limits<double>::quiet_NaN());
+      return false;
+    }
+    if (inv_prior_sigma_ > 0.0) residuals[pixels_] = params[3] * inv_prior_sigma_;
+    if (jacobian != nullptr) {
+      for (int j = 0; j < np; ++j) {
+        double* column = jacobian + static_cast<size_t>(j) * nr;
+        for (int k = 0; k < pixels_; ++k) column[k] = row_major_[static_cast<size_t>(k) * np + j];
+        if (inv_prior_sigma_ > 0.0) column[pixels_] = j == 3 ? inv_prior_sigma_ : 0.0;
+      }
     }
     return true;
   }
 
  private:
-  double inv_sigma_;
-  int np_;
+  const PsfWindowCost& cost_;
+  double inv_prior_sigma_;
+  int pixels_;
+  mutable std::vector<double> row_major_;
 };
+
+// Iteratively reweighted fit of `params` (TinySolver, reweight_passes
+// solves). Returns false when a solve ends on a non-finite solution
+// (params unchanged); *converged is false when the last solve hit
+// max_iterations.
+bool SolveReweighted(PsfWindowCost* cost, double prior_sigma_e, const PsfFitOptions& options,
+                     double* params, int* iterations, bool* converged) {
+  const WindowFunction function(*cost, prior_sigma_e);
+  using Solver = ceres::TinySolver<WindowFunction>;
+  Solver solver;
+  // TinySolver's function tolerance is on the change of sum r^2, absolute:
+  // relative to the sum of a good fit (~ the residual count).
+  solver.options.max_num_iterations = options.max_iterations;
+  solver.options.function_tolerance = kFitTolerance * function.NumResiduals();
+  solver.options.parameter_tolerance = kFitTolerance;
+  solver.options.gradient_tolerance = kFitTolerance * kFitTolerance;
+  Solver::Parameters x = Eigen::Map<const Eigen::VectorXd>(params, cost->num_params());
+  for (int pass = 0; pass < options.reweight_passes; ++pass) {
+    cost->SetWeightsFrom(x.data());
+    const Solver::Summary& summary = solver.Solve(function, &x);
+    *iterations += summary.iterations;
+    if (!x.allFinite()) return false;
+    *converged = summary.status != Solver::HIT_MAX_ITERATIONS;
+  }
+  Eigen::Map<Eigen::VectorXd>(params, cost->num_params()) = x;
+  return true;
+}
 
 }  // namespace
 
@@ -65,15 +121,11 @@ void PsfWindowCost::SetWeightsFrom(const double* params) {
   const double u = u_ref_px_ + params[0];
   const double v = v_ref_px_ + params[1];
   const double sigma = fit_sigma_ ? params[4] : sigma_px_;
-  std::vector<double> ex(window_.width_px), ey(window_.height_px);
-  for (int c = 0; c < window_.width_px; ++c) {
-    ex[c] = IntegratedGaussian1D(window_.x0_px + c, u, sigma).value;
-  }
-  for (int r = 0; r < window_.height_px; ++r) {
-    ey[r] = IntegratedGaussian1D(window_.y0_px + r, v, sigma).value;
-  }
+  std::vector<PixelFraction> ex(window_.width_px), ey(window_.height_px);
+  IntegratedGaussianRun(window_.x0_px, window_.width_px, u, sigma, ex.data());
+  IntegratedGaussianRun(window_.y0_px, window_.height_px, v, sigma, ey.data());
   for (Pixel& p : pixels_) {
-    const double source = std::max(0.0, params[2] * ex[p.col] * ey[p.row]);
+    const double source = std::max(0.0, params[2] * ex[p.col].value * ey[p.row].value);
     p.weight = 1.0 / std::sqrt(window_.background_variance_e2 +
                                window_.source_variance_per_e * source);
   }
@@ -99,12 +151,8 @@ bool PsfWindowCost::Evaluate(double const* const* parameters, double* residuals,
     ex = ex_heap.data();
     ey = ey_heap.data();
   }
-  for (int c = 0; c < window_.width_px; ++c) {
-    ex[c] = IntegratedGaussian1D(window_.x0_px + c, u, sigma);
-  }
-  for (int r = 0; r < window_.height_px; ++r) {
-    ey[r] = IntegratedGaussian1D(window_.y0_px + r, v, sigma);
-  }
+  IntegratedGaussianRun(window_.x0_px, window_.width_px, u, sigma, ex);
+  IntegratedGaussianRun(window_.y0_px, window_.height_px, v, sigma, ey);
   const int np = num_params();
   double* jac = (jacobians != nullptr) ? jacobians[0] : nullptr;
   for (size_t k = 0; k < pixels_.size(); ++k) {
@@ -174,13 +222,15 @@ PsfFitResult FitPsf(const PsfWindow& window, double u0_px, double v0_px, double 
   // Linear flux at the start position, residual background zero.
   double params[5] = {0.0, 0.0, 0.0, 0.0, sigma_px};
   {
+    std::vector<PixelFraction> ex(window.width_px), ey(window.height_px);
+    IntegratedGaussianRun(window.x0_px, window.width_px, u0_px, sigma_px, ex.data());
+    IntegratedGaussianRun(window.y0_px, window.height_px, v0_px, sigma_px, ey.data());
     double sdm = 0.0, smm = 0.0;
     for (int r = 0; r < window.height_px; ++r) {
-      const double ey = IntegratedGaussian1D(window.y0_px + r, v0_px, sigma_px).value;
       for (int c = 0; c < window.width_px; ++c) {
         const int k = r * window.width_px + c;
         if (!window.valid[k]) continue;
-        const double m = ey * IntegratedGaussian1D(window.x0_px + c, u0_px, sigma_px).value;
+        const double m = ey[r].value * ex[c].value;
         sdm += m * window.value_e[k];
         smm += m * m;
       }
@@ -188,40 +238,26 @@ PsfFitResult FitPsf(const PsfWindow& window, double u0_px, double v0_px, double 
     params[2] = smm > 0.0 ? sdm / smm : 0.0;
   }
 
-  ceres::Problem::Options problem_options;
-  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  problem.AddResidualBlock(&cost, nullptr, params);
-  const bool prior = window.background_prior_sigma_e > 0.0;
-  BackgroundPrior background_prior(prior ? window.background_prior_sigma_e : 1.0, np);
-  if (prior) problem.AddResidualBlock(&background_prior, nullptr, params);
-  // The centre stays inside the window (half a pixel beyond its edge pixels).
-  problem.SetParameterLowerBound(params, 0, window.x0_px - 0.5 - u0_px);
-  problem.SetParameterUpperBound(params, 0, window.x0_px + window.width_px - 0.5 - u0_px);
-  problem.SetParameterLowerBound(params, 1, window.y0_px - 0.5 - v0_px);
-  problem.SetParameterUpperBound(params, 1, window.y0_px + window.height_px - 0.5 - v0_px);
-  if (options.fit_sigma) {
-    problem.SetParameterLowerBound(params, 4, options.min_sigma_ratio * sigma_px);
-    problem.SetParameterUpperBound(params, 4, options.max_sigma_ratio * sigma_px);
-  }
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.function_tolerance = kFitTolerance;
-  solver_options.parameter_tolerance = kFitTolerance;
-  solver_options.gradient_tolerance = kFitTolerance * kFitTolerance;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.minimizer_progress_to_stdout = false;
-  solver_options.num_threads = 1;
-
+  // Unconstrained; the bounds are enforced on the solution: a centre
+  // outside the window (half a pixel beyond its edge pixels) makes the fit
+  // unusable, and a fitted sigma beyond its range is the constrained
+  // optimum's active bound: fitted again with sigma fixed there.
+  const double prior_sigma_e = window.background_prior_sigma_e;
+  const bool prior = prior_sigma_e > 0.0;
   bool converged = false;
-  for (int pass = 0; pass < options.reweight_passes; ++pass) {
-    cost.SetWeightsFrom(params);
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver_options, &problem, &summary);
-    result.iterations += static_cast<int>(summary.iterations.size());
-    converged = summary.termination_type == ceres::CONVERGENCE;
-    if (!summary.IsSolutionUsable()) return result;
+  if (!SolveReweighted(&cost, prior_sigma_e, options, params, &result.iterations, &converged)) {
+    return result;
+  }
+  if (options.fit_sigma) {
+    const double lo = options.min_sigma_ratio * sigma_px, hi = options.max_sigma_ratio * sigma_px;
+    if (!(params[4] >= lo && params[4] <= hi)) {
+      params[4] = std::clamp(params[4], lo, hi);
+      PsfWindowCost fixed(window, u0_px, v0_px, params[4], false);
+      if (!SolveReweighted(&fixed, prior_sigma_e, options, params, &result.iterations, &converged)) {
+        return result;
+      }
+      cost.SetWeightsFrom(params);  // the covariance's weights, at the solution
+    }
   }
 
   // Covariance from the whitened Jacobian at the solution.

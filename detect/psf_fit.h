@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Subpixel position and flux of a point source by a weighted least-squares
-// fit of the pixel-integrated Gaussian PSF (detect/psf_model.h) with Ceres.
+// fit of the pixel-integrated Gaussian PSF (detect/psf_model.h) with Ceres'
+// TinySolver (a dense Levenberg-Marquardt for a few parameters).
 //
 // Data: a window of pixels d_i [e-] from which the mesh background has been
 // subtracted. Model: m_i = F * E(x_i; u, s) * E(y_i; v, s) + b, with

@@ -46,4 +46,25 @@ inline PixelFraction IntegratedGaussian1D(double pixel_px, double center_px, dou
   return f;
 }
 
+// IntegratedGaussian1D for the `count` consecutive pixels first_px,
+// first_px + 1, ...: adjacent pixels share an edge, so count + 1 erf and
+// exp instead of 2 count (the same values, to the last bit: the edges are
+// the same doubles).
+inline void IntegratedGaussianRun(int first_px, int count, double center_px, double sigma_px,
+                                  PixelFraction* out) {
+  const double inv = 1.0 / (std::numbers::sqrt2 * sigma_px);
+  double b = (first_px - 0.5 - center_px) * inv;
+  double eb = std::exp(-b * b), fb = std::erf(b);
+  for (int i = 0; i < count; ++i) {
+    const double a = (first_px + i + 0.5 - center_px) * inv;
+    const double ea = std::exp(-a * a), fa = std::erf(a);
+    out[i].value = 0.5 * (fa - fb);
+    out[i].d_center = -inv * std::numbers::inv_sqrtpi * (ea - eb);
+    out[i].d_sigma = -std::numbers::inv_sqrtpi * (a * ea - b * eb) / sigma_px;
+    b = a;
+    eb = ea;
+    fb = fa;
+  }
+}
+
 }  // namespace irtrack::detect
