@@ -51,6 +51,22 @@ TEST(IntegratedGaussian1D, SumsToOneAndDerivativesMatchDifferences) {
   }
 }
 
+// The run shares the edges of adjacent pixels: the same doubles, to the bit.
+TEST(IntegratedGaussianRun, EqualsThePixelByPixelFractions) {
+  for (const double sigma : {0.3, 0.7, 1.5}) {
+    for (const double u : {-3.25, 0.0, 14.37}) {
+      PixelFraction run[12];
+      IntegratedGaussianRun(-5, 12, u, sigma, run);
+      for (int i = 0; i < 12; ++i) {
+        const PixelFraction f = IntegratedGaussian1D(-5 + i, u, sigma);
+        EXPECT_EQ(run[i].value, f.value) << i;
+        EXPECT_EQ(run[i].d_center, f.d_center) << i;
+        EXPECT_EQ(run[i].d_sigma, f.d_sigma) << i;
+      }
+    }
+  }
+}
+
 // The analytic Jacobian of the cost against numeric differences, with and
 // without a free sigma, at several points.
 TEST(PsfWindowCost, JacobianMatchesNumericDifferences) {
@@ -95,6 +111,62 @@ TEST(FitPsf, RecoversNoiselessSourceExactly) {
     EXPECT_NEAR(r.background_e, 2.5, 1e-5);
     EXPECT_NEAR(r.sigma_px, 1.2, 1e-6);
     EXPECT_NEAR(r.chi2, 0.0, 1e-6);
+  }
+}
+
+// A fitted sigma beyond its range ends at the bound: the constrained
+// optimum, the same as a fit with sigma fixed there (a source centred in
+// the window, so the centre is exact at any sigma; weights without the
+// source's shot noise, so the optimum does not depend on the reweighting's
+// start).
+TEST(FitPsf, SigmaBeyondItsRangeEndsAtTheBound) {
+  struct Case {
+    double true_sigma, nominal_sigma, bound;
+  };
+  PsfFitOptions options;
+  options.fit_sigma = true;
+  for (const Case c : {Case{2.4, 0.5, options.max_sigma_ratio * 0.5},
+                       Case{0.35, 2.0, options.min_sigma_ratio * 2.0}}) {
+    PsfWindow w = MakeWindow(14.0, 24.0, 8000.0, c.true_sigma, 2.5);
+    w.source_variance_per_e = 0.0;
+    const PsfFitResult r = FitPsf(w, 14.2, 23.9, c.nominal_sigma, options);
+    ASSERT_TRUE(r.usable) << c.true_sigma;
+    EXPECT_EQ(r.sigma_px, c.bound);
+    EXPECT_NEAR(r.u_px, 14.0, 1e-6);
+    EXPECT_NEAR(r.v_px, 24.0, 1e-6);
+    PsfFitOptions fixed_options;
+    const PsfFitResult fixed = FitPsf(w, 14.2, 23.9, c.bound, fixed_options);
+    ASSERT_TRUE(fixed.usable);
+    EXPECT_NEAR(r.flux_e, fixed.flux_e, 1e-6 * fixed.flux_e);
+    EXPECT_NEAR(r.background_e, fixed.background_e, 1e-6);
+    EXPECT_GT(r.chi2, 1.0);  // the model does not fit: the shape is wrong
+  }
+}
+
+// A window of noise only: whatever the fit does, it ends without a crash,
+// and an unusable fit says so.
+TEST(FitPsf, NoiseOnlyWindowEndsCleanly) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 10.0);
+  for (const bool fit_sigma : {false, true}) {
+    for (int trial = 0; trial < 20; ++trial) {
+      PsfWindow w = MakeWindow(14.0, 24.0, 0.0, 1.0, 0.0);
+      for (float& v : w.value_e) v = static_cast<float>(noise(rng));
+      w.background_prior_sigma_e = 1.0;
+      PsfFitOptions options;
+      options.fit_sigma = fit_sigma;
+      const PsfFitResult r = FitPsf(w, 14.0, 24.0, 1.0, options);
+      if (r.usable) {
+        EXPECT_GT(r.flux_e, 0.0);
+        EXPECT_GT(r.u_px, w.x0_px - 0.5);
+        EXPECT_LT(r.u_px, w.x0_px + w.width_px - 0.5);
+        EXPECT_TRUE(r.covariance_px2.allFinite());
+        if (fit_sigma) {
+          EXPECT_GE(r.sigma_px, options.min_sigma_ratio * 1.0);
+          EXPECT_LE(r.sigma_px, options.max_sigma_ratio * 1.0);
+        }
+      }
+    }
   }
 }
 
