@@ -138,6 +138,9 @@ void BM_DetectReference(benchmark::State& state) {
     const DetectStageTimes& t = detector.last_stage_times();
     sum.background_ms += t.background_ms;
     sum.filter_ms += t.filter_ms;
+    sum.local_background_ms += t.local_background_ms;
+    sum.filter_rows_ms += t.filter_rows_ms;
+    sum.calibration_ms += t.calibration_ms;
     sum.peaks_ms += t.peaks_ms;
     sum.measure_ms += t.measure_ms;
     ++n;
@@ -149,6 +152,9 @@ void BM_DetectReference(benchmark::State& state) {
   // Where the time goes, ms per frame (wall, steady clock).
   state.counters["background_ms"] = sum.background_ms * per;
   state.counters["filter_ms"] = sum.filter_ms * per;
+  state.counters["filter.local_background_ms"] = sum.local_background_ms * per;
+  state.counters["filter.rows_ms"] = sum.filter_rows_ms * per;
+  state.counters["filter.calibration_ms"] = sum.calibration_ms * per;
   state.counters["peaks_ms"] = sum.peaks_ms * per;
   state.counters["measure_ms"] = sum.measure_ms * per;
 }

@@ -8,6 +8,7 @@
 
 #include "core/config_reader.h"
 #include "core/error.h"
+#include "detect/float_block.h"
 
 namespace irtrack::detect {
 
@@ -114,33 +115,6 @@ __attribute__((target_clones("avx2", "default"))) void SumGroups(const float* in
   }
 }
 
-struct ClipSums {
-  double sum = 0.0;
-  double sum2 = 0.0;
-  double count = 0.0;
-};
-
-// Sums of (s - centre) and its square over the n values of a contiguous
-// buffer within centre +- half_range. Float partial sums of a cell's values
-// (about a thousand offsets below a few thousand DN) lose nothing that
-// matters; the simd reduction lets the compiler reorder them
-// (-fopenmp-simd).
-__attribute__((target_clones("avx2", "default"))) void AccumulateClipped(
-    const float* values, int n, float centre, float half_range, ClipSums* sums) {
-  float s1 = 0.0f, s2 = 0.0f, c = 0.0f;
-#pragma omp simd reduction(+ : s1, s2, c)
-  for (int x = 0; x < n; ++x) {
-    const float d = values[x] - centre;
-    const float keep = static_cast<float>((d >= -half_range) & (d <= half_range));
-    s1 += d * keep;
-    s2 += d * d * keep;
-    c += keep;
-  }
-  sums->sum += s1;
-  sums->sum2 += s2;
-  sums->count += c;
-}
-
 // out[x] = row[x + 1] - row[x] for x < n - 1 (exact in float).
 __attribute__((target_clones("avx2", "default"))) void PixelDifferences(
     const std::uint16_t* row, int n, float* out) {
@@ -191,6 +165,47 @@ void MedianAndScale(std::vector<float>* values, double* median, double* scale) {
 }
 
 }  // namespace
+
+// Two blocks of 8 values per step, each sum kept in two registers, so the
+// additions of a step do not wait for those of the step before. Float
+// partial sums of a cell's values (about a thousand offsets below a few
+// thousand DN) lose nothing that matters; the count is exact.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"  // the blocks never cross a call (float_block.h)
+__attribute__((target_clones("avx2", "default"))) void AccumulateClipped(
+    const float* values, int n, float centre, float half_range, ClipSums* sums) {
+  FloatBlock s1a = {}, s1b = {}, s2a = {}, s2b = {};
+  MaskBlock ca = {}, cb = {};
+  int x = 0;
+  for (; x + 2 * kFloatBlock <= n; x += 2 * kFloatBlock) {
+    const FloatBlock da = LoadBlock(values + x) - centre;
+    const FloatBlock db = LoadBlock(values + x + kFloatBlock) - centre;
+    const MaskBlock ka = (da >= -half_range) & (da <= half_range);
+    const MaskBlock kb = (db >= -half_range) & (db <= half_range);
+    const FloatBlock ea = ka ? da : 0.0f, eb = kb ? db : 0.0f;
+    s1a += ea;
+    s1b += eb;
+    s2a += ea * ea;
+    s2b += eb * eb;
+    ca -= ka;  // a set lane is -1
+    cb -= kb;
+  }
+  float s1 = SumLanes(s1a + s1b), s2 = SumLanes(s2a + s2b);
+  const MaskBlock c = ca + cb;
+  int count = ((c[0] + c[1]) + (c[2] + c[3])) + ((c[4] + c[5]) + (c[6] + c[7]));
+  for (; x < n; ++x) {
+    const float d = values[x] - centre;
+    if (d >= -half_range && d <= half_range) {
+      s1 += d;
+      s2 += d * d;
+      ++count;
+    }
+  }
+  sums->sum += s1;
+  sums->sum2 += s2;
+  sums->count += count;
+}
+#pragma GCC diagnostic pop
 
 double TruncatedGaussianStdRatio(double k) {
   const double phi = std::exp(-0.5 * k * k) / std::sqrt(2.0 * std::numbers::pi);

@@ -102,6 +102,18 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
 // ceil(rows / bin_px) x ceil(cols / bin_px) image; `scratch` is reused.
 void BinMeans(const cv::Mat1w& frame, int bin_px, cv::Mat1f* means, std::vector<float>* scratch);
 
+// Sums of a kappa-sigma clipping pass.
+struct ClipSums {
+  double sum = 0.0;    // of (value - centre)
+  double sum2 = 0.0;   // of its square
+  double count = 0.0;  // values within the range
+};
+
+// Adds to `sums` the offsets from `centre` of the n values within
+// centre +- half_range, and their squares (one pass of a clipping, over a
+// contiguous buffer: the mesh's cells, the detector's SNR calibration).
+void AccumulateClipped(const float* values, int n, float centre, float half_range, ClipSums* sums);
+
 // 1/sqrt(12) DN: the rms error of rounding to integer counts, the floor of
 // any noise estimate on integer data.
 inline constexpr double kQuantizationNoiseDn = 0.28867513459481287;

@@ -14,6 +14,7 @@
 
 #include "core/config_reader.h"
 #include "core/error.h"
+#include "detect/float_block.h"
 #include "detect/psf_model.h"
 
 namespace irtrack::detect {
@@ -22,7 +23,7 @@ struct CurvatureScratch {
   cv::Mat1f clipped, curvature_input;
   std::vector<int> node_row;
   std::vector<float> half_rows, ceiling_rows, lo, mid, hi, node_xx, node_yy, vsmall, vbig, grid_xx, grid_yy, row_xx, row_yy;
-  std::vector<double> psmall, pbig;
+  std::vector<double> psmall, pbig, excess;
 };
 
 namespace {
@@ -37,6 +38,21 @@ constexpr double kFallbackVarianceFactor = 2.0 * 4.0 * 3.141592653589793;
 // The footprint of an extended source is its component box grown by this
 // many PSF sigmas, so the wings enter the intensity centroid.
 constexpr double kExtendedMarginSigma = 3.0;
+
+// lap(&ms) sets ms to the wall time [ms] since the previous lap (or the
+// construction): the stage times of DetectStageTimes.
+class StageClock {
+ public:
+  void operator()(double* ms) {
+    const Clock::time_point now = Clock::now();
+    *ms = std::chrono::duration<double, std::milli>(now - last_).count();
+    last_ = now;
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point last_ = Clock::now();
+};
 
 void CheckRange(const char* name, double value, double min, double max) {
   if (!(std::isfinite(value) && value >= min && value <= max)) {
@@ -131,19 +147,33 @@ __attribute__((target_clones("avx2", "default"))) void ColumnFilter(const float*
   }
 }
 
+// Functions on FloatBlocks (detect/float_block.h) are cloned for AVX2 and
+// the baseline; GCC's ABI note on the blocks of the baseline clone is moot
+// (they never cross a call).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
 // Sums of each row over the boxes of half-width `inner` and `outer` about
-// every column in [x_lo, x_hi) (the boxes inside the row).
+// every column in [x_lo, x_hi) (the boxes inside the row). Blocks of 8
+// columns are summed in registers over all the offsets (a pass per offset
+// through memory cost a store and reload each).
 __attribute__((target_clones("avx2", "default"))) void BoxRowSums(const float* __restrict in, int x_lo,
                                                                     int x_hi, int inner, int outer,
                                                                     float* __restrict sum_inner,
                                                                     float* __restrict sum_outer) {
-  for (int x = x_lo; x < x_hi; ++x) sum_inner[x] = in[x];
-  for (int d = 1; d <= inner; ++d) {
-    for (int x = x_lo; x < x_hi; ++x) sum_inner[x] += in[x - d] + in[x + d];
+  int x = x_lo;
+  for (; x + kFloatBlock <= x_hi; x += kFloatBlock) {
+    FloatBlock a = LoadBlock(in + x);
+    for (int d = 1; d <= inner; ++d) a += LoadBlock(in + x - d) + LoadBlock(in + x + d);
+    StoreBlock(sum_inner + x, a);
+    for (int d = inner + 1; d <= outer; ++d) a += LoadBlock(in + x - d) + LoadBlock(in + x + d);
+    StoreBlock(sum_outer + x, a);
   }
-  for (int x = x_lo; x < x_hi; ++x) sum_outer[x] = sum_inner[x];
-  for (int d = inner + 1; d <= outer; ++d) {
-    for (int x = x_lo; x < x_hi; ++x) sum_outer[x] += in[x - d] + in[x + d];
+  for (; x < x_hi; ++x) {
+    float a = in[x];
+    for (int d = 1; d <= inner; ++d) a += in[x - d] + in[x + d];
+    sum_inner[x] = a;
+    for (int d = inner + 1; d <= outer; ++d) a += in[x - d] + in[x + d];
+    sum_outer[x] = a;
   }
 }
 
@@ -151,19 +181,6 @@ __attribute__((target_clones("avx2", "default"))) void BoxRowSums(const float* _
 // sums of four blocks of 8 columns stay in registers over all the rows:
 // four independent chains of additions, so none waits out the latency of
 // the one before (one accumulator per block through memory costs ~4x).
-typedef float FloatBlock __attribute__((vector_size(32)));  // 8 floats: one AVX register
-constexpr int kFloatBlock = 8;
-
-// Always inlined, so the 32-byte value never crosses a call: GCC's note
-// that such a return changes the ABI of the default (SSE) clone is moot.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wpsabi"
-__attribute__((always_inline)) inline FloatBlock LoadBlock(const float* p) {
-  FloatBlock b;
-  std::memcpy(&b, p, sizeof b);
-  return b;
-}
-
 __attribute__((target_clones("avx2", "default"))) void RingMeanRow(const float* const* outer_rows, int n_outer,
                                                                      const float* const* inner_rows, int n_inner,
                                                                      float scale, int x_lo, int x_hi,
@@ -218,15 +235,17 @@ __attribute__((target_clones("avx2", "default"))) void RingMeanRow(const float* 
 // (2 outer + 1)^2 boxes around each bin, from separable box sums (rows,
 // then columns; in float: the sums of ~50 bins lose ~1e-6 of the level).
 // Near the edges both boxes shrink symmetrically about the bin (so a linear
-// gradient still cancels); `inflation` gets the factor by which the smaller
-// annulus raises the filter's noise, sqrt(k2 + ks / n_bin) / sqrt(k2 + ks / n_full).
+// gradient still cancels); the factor by which the smaller annulus raises the
+// filter's noise, sqrt(k2 + ks / n_bin) / sqrt(k2 + ks / n_full), depends on
+// the two half-widths only: `inflation` row hy (0..outer) holds it for the
+// bins of a bin row whose vertical half-width is hy (outer inside).
 void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_px, double k2,
                   double ks, cv::Mat1f* row_sums, cv::Mat1f* annulus, cv::Mat1f* inflation,
                   double* full_annulus_px) {
   const int bw = means.cols;
   const int bh = means.rows;
   annulus->create(bh, bw);
-  inflation->create(bh, bw);
+  inflation->create(outer + 1, bw);
   const double n_full = double(2 * outer + 1) * (2 * outer + 1) - double(2 * inner + 1) * (2 * inner + 1);
   *full_annulus_px = n_full * bin_area_px;
   const double full_var = k2 + ks / *full_annulus_px;
@@ -251,8 +270,17 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
       const double n = double(2 * outer + 1) * (2 * hy + 1) - double(2 * inner + 1) * (2 * iy + 1);
       RingMeanRow(outer_rows.data(), 2 * hy + 1, inner_rows.data(), 2 * iy + 1, static_cast<float>(1.0 / n),
                   x_lo, x_hi, (*annulus)[by]);
-      const float f = hy == outer ? 1.0f : inflation_for(n);
-      std::fill((*inflation)[by] + x_lo, (*inflation)[by] + x_hi, f);
+    }
+  }
+  for (int hy = 0; hy <= outer; ++hy) {
+    float* infl = (*inflation)[hy];
+    for (int bx = 0; bx < bw; ++bx) {
+      const int hx = std::min({outer, bx, bw - 1 - bx});
+      const int ix = std::min(inner, hx), iy = std::min(inner, hy);
+      const double n = double(2 * hx + 1) * (2 * hy + 1) - double(2 * ix + 1) * (2 * iy + 1);
+      // Inside, the full annulus (exactly 1); a one-bin-wide frame edge
+      // (no ring) takes the bin itself, and its noise.
+      infl[bx] = hx == outer && hy == outer ? 1.0f : inflation_for(n > 0.0 ? n : 1.0);
     }
   }
   // The columns near the left and right edges (all of them in a frame
@@ -271,7 +299,6 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
   };
   for (int by = 0; by < bh; ++by) {
     float* out = (*annulus)[by];
-    float* infl = (*inflation)[by];
     for (int bx = 0; bx < bw; ++bx) {
       if (bx >= x_lo && bx < x_hi) {
         bx = x_hi - 1;
@@ -281,14 +308,9 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
       const int hy = std::min({outer, by, bh - 1 - by});
       const int ix = std::min(inner, hx), iy = std::min(inner, hy);
       const double n = double(2 * hx + 1) * (2 * hy + 1) - double(2 * ix + 1) * (2 * iy + 1);
-      if (n > 0.0) {
-        out[bx] = static_cast<float>((box(bx, by, hx, hy) - box(bx, by, ix, iy)) / n);
-        infl[bx] = inflation_for(n);
-      } else {
-        // A one-bin-wide frame edge: the bin itself, and its noise.
-        out[bx] = means(by, bx);
-        infl[bx] = inflation_for(1.0);
-      }
+      // A one-bin-wide frame edge: the bin itself.
+      out[bx] = n > 0.0 ? static_cast<float>((box(bx, by, hx, hy) - box(bx, by, ix, iy)) / n)
+                        : means(by, bx);
     }
   }
 }
@@ -551,13 +573,22 @@ void CorrectCurvature(const cv::Mat1f& bins, int inner, int outer, int bin, int 
   std::vector<float>* row_xx = &cs.row_xx;
   std::vector<float>* row_yy = &cs.row_yy;
   // The ring's moment less the kernel's, per axis: one value inside, the
-  // shrunken ring's near the edges (AnnulusMeans).
+  // shrunken ring's near the edges (AnnulusMeans). It depends on the
+  // ring's half-widths only, (outer + 1)^2 values: tabulated.
+  const int sides = outer + 1;
+  cs.excess.resize(static_cast<size_t>(sides) * sides);
+  for (int h = 0; h <= outer; ++h) {
+    for (int ho = 0; ho <= outer; ++ho) {
+      cs.excess[static_cast<size_t>(h) * sides + ho] =
+          RingMomentPx2(h, std::min(inner, h), ho, std::min(inner, ho), bin) - kernel_moment_px2;
+    }
+  }
   auto excess = [&](int b, int n, int other_b, int other_n) {
     const int h = std::min({outer, b, n - 1 - b});
     const int ho = std::min({outer, other_b, other_n - 1 - other_b});
-    return RingMomentPx2(h, std::min(inner, h), ho, std::min(inner, ho), bin) - kernel_moment_px2;
+    return cs.excess[static_cast<size_t>(h) * sides + ho];
   };
-  const float interior = static_cast<float>(excess(outer, 2 * outer + 1, outer, 2 * outer + 1));
+  const float interior = static_cast<float>(cs.excess[static_cast<size_t>(outer) * sides + outer]);
   row_xx->resize(static_cast<size_t>(nx) * stride + 1);
   row_yy->resize(row_xx->size());
   std::vector<float>& node_xx = cs.node_xx;
@@ -659,23 +690,6 @@ __attribute__((target_clones("avx2", "default"))) bool ThresholdSnr(const float*
   return any != 0;
 }
 
-// Sums of v and v^2 (and the count) of the values within [lo, hi].
-__attribute__((target_clones("avx2", "default"))) void SumWithin(const float* v, int n, float lo,
-                                                                   float hi, double* s1,
-                                                                   double* s2, double* count) {
-  float a = 0.0f, b = 0.0f, c = 0.0f;
-#pragma omp simd reduction(+ : a, b, c)
-  for (int x = 0; x < n; ++x) {
-    const float keep = static_cast<float>((v[x] >= lo) & (v[x] <= hi));
-    a += v[x] * keep;
-    b += v[x] * v[x] * keep;
-    c += keep;
-  }
-  *s1 += a;
-  *s2 += b;
-  *count += c;
-}
-
 // Median filter of a small grid of node values.
 void MedianFilterNodes(std::vector<float>* values, int nx, int ny, int width) {
   if (width <= 1) return;
@@ -751,22 +765,32 @@ __attribute__((target_clones("avx2", "default"))) void UpsampleBins2(
   }
 }
 
-// One row of the filtered SNR, fused: local background and noise are linear
-// in y between two pre-interpolated rows, the noise is inflated near the
-// edges (inflation), and
-//   snr = (filtered - scale * background) * inv_norm / noise.
+// row[x] = numerator / row[x].
+__attribute__((target_clones("avx2", "default"))) void ReciprocalRow(float* row, int n,
+                                                                       float numerator) {
+  for (int x = 0; x < n; ++x) row[x] = numerator / row[x];
+}
+
+// One row of the filtered SNR, fused: the local background and the inverse
+// noise (1 / (norm * noise), interpolated in x at the mesh's node rows) are
+// linear in y between two pre-interpolated rows, the noise is inflated near
+// the edges (inverse_inflation = 1 / inflation), and
+//   snr = (filtered - scale * background) * inverse_noise * inverse_inflation.
+// No division per pixel (it bounded the row at one per 5 cycles); the
+// inverse noise is linear in y instead of the noise, which differs by
+// f (1 - f) (dn / n)^2 between node rows: ~1e-4 for a 2 % step of the mesh.
 // Returns the row's largest SNR (a row below the threshold cannot hold a hit).
 __attribute__((target_clones("avx2", "default"))) float SnrRow(
-    const float* filtered, const float* b0, const float* b1, float fb, const float* n0,
-    const float* n1, float fn, const float* inflation, int width, float scale, float inv_norm,
+    const float* filtered, const float* b0, const float* b1, float fb, const float* q0,
+    const float* q1, float fq, const float* inverse_inflation, int width, float scale,
     float* snr) {
-  const float gb = 1.0f - fb, gn = 1.0f - fn;
+  const float gb = 1.0f - fb, gq = 1.0f - fq;
   float highest = -std::numeric_limits<float>::infinity();
 #pragma omp simd reduction(max : highest)
   for (int x = 0; x < width; ++x) {
     const float background = gb * b0[x] + fb * b1[x];
-    const float noise = (gn * n0[x] + fn * n1[x]) * inflation[x];
-    const float v = (filtered[x] - scale * background) * inv_norm / noise;
+    const float inverse_noise = (gq * q0[x] + fq * q1[x]) * inverse_inflation[x];
+    const float v = (filtered[x] - scale * background) * inverse_noise;
     snr[x] = v;
     highest = std::max(highest, v);
   }
@@ -811,6 +835,7 @@ CentroidDetector::CentroidDetector(const DetectOptions& options)
 }
 
 void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double sigma_px) {
+  StageClock lap;
   const int width = frame.cols;
   const int height = frame.rows;
   const int radius =
@@ -850,11 +875,10 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   annulus_inner_bins_ = inner;
   annulus_outer_bins_ = outer;
 
+  lap(&stage_times_.local_background_ms);
   ring_.resize(static_cast<size_t>(taps) * width);
   column_out_.resize(width);
   padded_row_.resize(width + 2 * static_cast<size_t>(radius));
-  noise_row_.resize(width);
-  background_row_.resize(width);
   inflation_row_.resize(width);
   calibration_row_.resize(width);
   if (mask_.rows != height || mask_.cols != width) {
@@ -875,11 +899,13 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   const float inv_norm = static_cast<float>(1.0 / norm);
   const double bin_centre0 = 0.5 * (bin - 1);  // centre of bin 0 [px]
   auto slot = [&](int q) { return static_cast<size_t>(q % taps) * width; };
-  // Mesh noise rows interpolated along x, once per frame.
-  noise_rows_.resize(static_cast<size_t>(mesh_.cells_y()) * width);
+  // Mesh noise rows interpolated along x, once per frame, inverted (and
+  // divided by the filter's norm).
+  inverse_noise_rows_.resize(static_cast<size_t>(mesh_.cells_y()) * width);
   for (int j = 0; j < mesh_.cells_y(); ++j) {
-    InterpolateRow(mesh_, mesh_.noise_dn(), static_cast<int>(mesh_.node_y_px()[j]), width,
-                   noise_rows_.data() + static_cast<size_t>(j) * width);
+    float* row = inverse_noise_rows_.data() + static_cast<size_t>(j) * width;
+    InterpolateRow(mesh_, mesh_.noise_dn(), static_cast<int>(mesh_.node_y_px()[j]), width, row);
+    ReciprocalRow(row, width, inv_norm);
   }
   // Local background and noise inflation along x from a row of bins; bin 2
   // (the default) needs no gather.
@@ -895,8 +921,11 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   // Away from the top and bottom edges the inflation depends on x only
   // (AnnulusMeans): one row serves every interior pixel row.
   const int interior_lo = outer, interior_hi = annulus_.rows - 1 - outer;  // bin rows
-  interior_inflation_.resize(width);
-  if (interior_lo <= interior_hi) bins_to_row(inflation_[interior_lo], interior_inflation_.data());
+  interior_inverse_inflation_.resize(width);
+  if (interior_lo <= interior_hi) {
+    bins_to_row(inflation_[outer], interior_inverse_inflation_.data());
+    ReciprocalRow(interior_inverse_inflation_.data(), width, 1.0f);
+  }
   // Two bin rows of the local background (and of the edge inflation)
   // interpolated along x, cached.
   bin_rows_.resize(4 * static_cast<size_t>(width));
@@ -913,7 +942,7 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   auto cached_inflation_row = [&](int by) -> const float* {
     float* row = bin_rows_.data() + static_cast<size_t>(by % 2 + 2) * width;
     if (cached_inflation[by % 2] != by) {
-      bins_to_row(inflation_[by], row);
+      bins_to_row(inflation_[std::min({outer, by, annulus_.rows - 1 - by})], row);
       cached_inflation[by % 2] = by;
     }
     return row;
@@ -942,18 +971,19 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     int my0, my1;
     float mfy;
     BackgroundMesh::Bracket(mesh_.node_y_px(), y, &my0, &my1, &mfy);
-    const float* inflation = interior_inflation_.data();
+    const float* inverse_inflation = interior_inverse_inflation_.data();
     if (!(by0 >= interior_lo && by1 <= interior_hi)) {
       LerpRows(cached_inflation_row(by0), cached_inflation_row(by1), fy, width,
                inflation_row_.data());
-      inflation = inflation_row_.data();
+      ReciprocalRow(inflation_row_.data(), width, 1.0f);
+      inverse_inflation = inflation_row_.data();
     }
     const float* b0 = cached_bin_row(by0);
     const float* b1 = cached_bin_row(by1);
     const float highest = SnrRow(column_out_.data(), b0, b1, fy,
-                                 noise_rows_.data() + static_cast<size_t>(my0) * width,
-                                 noise_rows_.data() + static_cast<size_t>(my1) * width, mfy,
-                                 inflation, width, scale, inv_norm, free_row);
+                                 inverse_noise_rows_.data() + static_cast<size_t>(my0) * width,
+                                 inverse_noise_rows_.data() + static_cast<size_t>(my1) * width, mfy,
+                                 inverse_inflation, width, scale, free_row);
     row_max_snr_[y] = highest;
     // The calibration scales the threshold by >= 1: a row whose largest
     // SNR is below threshold_snr holds no hit.
@@ -963,6 +993,7 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     }
   }
 
+  lap(&stage_times_.filter_rows_ms);
   // Calibration: the model SNR's actual spread in each mesh cell (robust,
   // on every sample_step_px-th row). Clutter the annulus does not cancel
   // and noise the pixel model misses show up here; the threshold is scaled
@@ -978,6 +1009,7 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
       mask_dirty_[y] = 0;
     }
   }
+  lap(&stage_times_.calibration_ms);
 }
 
 void CentroidDetector::MarkSampleRows(int height) {
@@ -1011,13 +1043,13 @@ void CentroidDetector::CalibrateSnr() {
       // Start at the model's unit spread, then clip (sources fall out).
       double scale = 1.0, mean = 0.0;
       for (int pass = 0; pass <= options_.background.clip_iterations; ++pass) {
-        double s1 = 0.0, s2 = 0.0, n = 0.0;
-        const float lo = static_cast<float>(mean - clip * scale);
-        const float hi = static_cast<float>(mean + clip * scale);
-        SumWithin(values.data(), n_values, lo, hi, &s1, &s2, &n);
-        if (n < 2.0) break;
-        mean = s1 / n;
-        scale = std::sqrt(std::max(0.0, s2 / n - mean * mean)) / ratio;
+        ClipSums sums;
+        AccumulateClipped(values.data(), n_values, static_cast<float>(mean),
+                          static_cast<float>(clip * scale), &sums);
+        if (sums.count < 2.0) break;
+        const double offset = sums.sum / sums.count;
+        mean += offset;
+        scale = std::sqrt(std::max(0.0, sums.sum2 / sums.count - offset * offset)) / ratio;
       }
       calibration_[static_cast<size_t>(j) * nx + i] = static_cast<float>(std::max(1.0, scale));
     }
@@ -1475,12 +1507,7 @@ std::vector<Detection> CentroidDetector::Detect(const cv::Mat1w& frame, const Fr
                      std::to_string(info.exclusion_mask->cols) + "x" + std::to_string(info.exclusion_mask->rows) +
                      ", the frame " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows));
   }
-  using Clock = std::chrono::steady_clock;
-  auto lap = [last = Clock::now()](double* ms) mutable {
-    const Clock::time_point now = Clock::now();
-    *ms = std::chrono::duration<double, std::milli>(now - last).count();
-    last = now;
-  };
+  StageClock lap;
   // The bins serve both the noise mesh and the matched filter's local
   // background (one pass over the frame).
   BinMeans(frame, options_.background.bin_px, &bin_means_, &bin_scratch_);

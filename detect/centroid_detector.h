@@ -159,6 +159,10 @@ struct CurvatureScratch;
 struct DetectStageTimes {
   double background_ms = 0.0;  // bin means and the noise mesh
   double filter_ms = 0.0;      // local background, matched filter, threshold, calibration
+  // Parts of filter_ms:
+  double local_background_ms = 0.0;  // clipped bins, annulus means, curvature
+  double filter_rows_ms = 0.0;       // the filter and SNR rows
+  double calibration_ms = 0.0;       // SNR calibration and the threshold mask
   double peaks_ms = 0.0;       // connected components, local maxima, deblending
   double measure_ms = 0.0;     // windows, artefact tests, PSF fits
 };
@@ -218,13 +222,14 @@ class CentroidDetector {
   std::vector<unsigned char> row_hit_;
   std::vector<float> ring_;        // row-filtered rows, (2r+1) x width
   std::vector<float> column_out_, padded_row_;
-  std::vector<float> noise_row_, calibration_row_;
+  std::vector<float> calibration_row_;
   std::vector<float> calibration_;  // per mesh cell, >= 1
-  std::vector<float> calibration_values_, interior_inflation_;
+  std::vector<float> calibration_values_, interior_inverse_inflation_;
   std::vector<const float*> rows_;
   std::unique_ptr<CurvatureScratch> curvature_;
-  std::vector<float> background_row_, inflation_row_, bin_rows_, noise_rows_, bin_scratch_;
-  cv::Mat1f bin_means_, annulus_, inflation_;
+  std::vector<float> inflation_row_, bin_rows_, inverse_noise_rows_, bin_scratch_;
+  cv::Mat1f bin_means_, annulus_;
+  cv::Mat1f inflation_;             // noise inflation per bin column, by vertical half-width (AnnulusMeans)
   int annulus_inner_bins_ = 0, annulus_outer_bins_ = 0;
   cv::Mat1f annulus_row_sums_;     // box sums of the bin rows (AnnulusMeans)
   std::vector<int> bin_index_;
