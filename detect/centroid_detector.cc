@@ -152,79 +152,67 @@ __attribute__((target_clones("avx2", "default"))) void ColumnFilter(const float*
 // (they never cross a call).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
-// Sums of each row over the boxes of half-width `inner` and `outer` about
-// every column in [x_lo, x_hi) (the boxes inside the row). Blocks of 8
-// columns are summed in registers over all the offsets (a pass per offset
-// through memory cost a store and reload each).
+// Sums of each row over the box of half-width `outer` about every column in
+// [x_lo, x_hi) (the boxes inside the row), and over its ring, the columns
+// at distances (inner, outer]. Blocks of 8 columns are summed in registers
+// over all the offsets (a pass per offset through memory cost a store and
+// reload each).
 __attribute__((target_clones("avx2", "default"))) void BoxRowSums(const float* __restrict in, int x_lo,
                                                                     int x_hi, int inner, int outer,
-                                                                    float* __restrict sum_inner,
-                                                                    float* __restrict sum_outer) {
+                                                                    float* __restrict ring_sum,
+                                                                    float* __restrict box_sum) {
   int x = x_lo;
   for (; x + kFloatBlock <= x_hi; x += kFloatBlock) {
-    FloatBlock a = LoadBlock(in + x);
-    for (int d = 1; d <= inner; ++d) a += LoadBlock(in + x - d) + LoadBlock(in + x + d);
-    StoreBlock(sum_inner + x, a);
-    for (int d = inner + 1; d <= outer; ++d) a += LoadBlock(in + x - d) + LoadBlock(in + x + d);
-    StoreBlock(sum_outer + x, a);
+    FloatBlock core = LoadBlock(in + x);
+    for (int d = 1; d <= inner; ++d) core += LoadBlock(in + x - d) + LoadBlock(in + x + d);
+    FloatBlock ring = {};
+    for (int d = inner + 1; d <= outer; ++d) ring += LoadBlock(in + x - d) + LoadBlock(in + x + d);
+    StoreBlock(ring_sum + x, ring);
+    StoreBlock(box_sum + x, core + ring);
   }
   for (; x < x_hi; ++x) {
-    float a = in[x];
-    for (int d = 1; d <= inner; ++d) a += in[x - d] + in[x + d];
-    sum_inner[x] = a;
-    for (int d = inner + 1; d <= outer; ++d) a += in[x - d] + in[x + d];
-    sum_outer[x] = a;
+    float core = in[x];
+    for (int d = 1; d <= inner; ++d) core += in[x - d] + in[x + d];
+    float ring = 0.0f;
+    for (int d = inner + 1; d <= outer; ++d) ring += in[x - d] + in[x + d];
+    ring_sum[x] = ring;
+    box_sum[x] = core + ring;
   }
 }
 
-// out[x] = (sum of the outer rows - sum of the inner rows) * scale. The
-// sums of four blocks of 8 columns stay in registers over all the rows:
-// four independent chains of additions, so none waits out the latency of
-// the one before (one accumulator per block through memory costs ~4x).
-__attribute__((target_clones("avx2", "default"))) void RingMeanRow(const float* const* outer_rows, int n_outer,
-                                                                     const float* const* inner_rows, int n_inner,
-                                                                     float scale, int x_lo, int x_hi,
-                                                                     float* __restrict out) {
+// out[x] = (sum of the n rows) * scale. The sums of four blocks of 8
+// columns stay in registers over all the rows: four independent chains of
+// additions, so none waits out the latency of the one before (one
+// accumulator per block through memory costs ~4x).
+__attribute__((target_clones("avx2", "default"))) void SumRows(const float* const* rows, int n,
+                                                                 float scale, int x_lo, int x_hi,
+                                                                 float* __restrict out) {
   constexpr int kStep = 4 * kFloatBlock;
   int x = x_lo;
   for (; x + kStep <= x_hi; x += kStep) {
-    const float* first = outer_rows[0] + x;
+    const float* first = rows[0] + x;
     FloatBlock a0 = LoadBlock(first), a1 = LoadBlock(first + 8), a2 = LoadBlock(first + 16),
                a3 = LoadBlock(first + 24);
-    for (int r = 1; r < n_outer; ++r) {
-      const float* row = outer_rows[r] + x;
+    for (int r = 1; r < n; ++r) {
+      const float* row = rows[r] + x;
       a0 += LoadBlock(row);
       a1 += LoadBlock(row + 8);
       a2 += LoadBlock(row + 16);
       a3 += LoadBlock(row + 24);
     }
-    for (int r = 0; r < n_inner; ++r) {
-      const float* row = inner_rows[r] + x;
-      a0 -= LoadBlock(row);
-      a1 -= LoadBlock(row + 8);
-      a2 -= LoadBlock(row + 16);
-      a3 -= LoadBlock(row + 24);
-    }
-    a0 *= scale;
-    a1 *= scale;
-    a2 *= scale;
-    a3 *= scale;
-    std::memcpy(out + x, &a0, sizeof a0);
-    std::memcpy(out + x + 8, &a1, sizeof a1);
-    std::memcpy(out + x + 16, &a2, sizeof a2);
-    std::memcpy(out + x + 24, &a3, sizeof a3);
+    StoreBlock(out + x, a0 * scale);
+    StoreBlock(out + x + 8, a1 * scale);
+    StoreBlock(out + x + 16, a2 * scale);
+    StoreBlock(out + x + 24, a3 * scale);
   }
   for (; x + kFloatBlock <= x_hi; x += kFloatBlock) {
-    FloatBlock a = LoadBlock(outer_rows[0] + x);
-    for (int r = 1; r < n_outer; ++r) a += LoadBlock(outer_rows[r] + x);
-    for (int r = 0; r < n_inner; ++r) a -= LoadBlock(inner_rows[r] + x);
-    a *= scale;
-    std::memcpy(out + x, &a, sizeof a);
+    FloatBlock a = LoadBlock(rows[0] + x);
+    for (int r = 1; r < n; ++r) a += LoadBlock(rows[r] + x);
+    StoreBlock(out + x, a * scale);
   }
   for (; x < x_hi; ++x) {
-    float acc = outer_rows[0][x];
-    for (int r = 1; r < n_outer; ++r) acc += outer_rows[r][x];
-    for (int r = 0; r < n_inner; ++r) acc -= inner_rows[r][x];
+    float acc = rows[0][x];
+    for (int r = 1; r < n; ++r) acc += rows[r][x];
     out[x] = acc * scale;
   }
 }
@@ -256,20 +244,23 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
   // as many rows as fit along y (fewer near the top and bottom).
   const int x_lo = outer, x_hi = bw - outer;
   if (x_hi > x_lo) {
-    row_sums->create(2 * bh, bw);  // inner sums in rows [0, bh), outer in [bh, 2 bh)
+    // Per bin row: the sum over the ring's columns (rows [0, bh)) and over
+    // the whole box's (rows [bh, 2 bh)). The annulus of a bin is then the
+    // ring columns of the rows within the inner half-width and the whole
+    // box of the rows beyond it: 2 hy + 1 rows, all added.
+    row_sums->create(2 * bh, bw);
     for (int by = 0; by < bh; ++by) {
       BoxRowSums(means[by], x_lo, x_hi, inner, outer, (*row_sums)[by], (*row_sums)[bh + by]);
     }
-    std::vector<const float*> outer_rows(2 * static_cast<size_t>(outer) + 1);
-    std::vector<const float*> inner_rows(2 * static_cast<size_t>(inner) + 1);
+    std::vector<const float*> rows(2 * static_cast<size_t>(outer) + 1);
     for (int by = 0; by < bh; ++by) {
       const int hy = std::min({outer, by, bh - 1 - by});
       const int iy = std::min(inner, hy);
-      for (int r = 0; r <= 2 * hy; ++r) outer_rows[r] = (*row_sums)[bh + by - hy + r];
-      for (int r = 0; r <= 2 * iy; ++r) inner_rows[r] = (*row_sums)[by - iy + r];
+      for (int dy = -hy; dy <= hy; ++dy) {
+        rows[dy + hy] = (*row_sums)[(std::abs(dy) <= iy ? 0 : bh) + by + dy];
+      }
       const double n = double(2 * outer + 1) * (2 * hy + 1) - double(2 * inner + 1) * (2 * iy + 1);
-      RingMeanRow(outer_rows.data(), 2 * hy + 1, inner_rows.data(), 2 * iy + 1, static_cast<float>(1.0 / n),
-                  x_lo, x_hi, (*annulus)[by]);
+      SumRows(rows.data(), 2 * hy + 1, static_cast<float>(1.0 / n), x_lo, x_hi, (*annulus)[by]);
     }
   }
   for (int hy = 0; hy <= outer; ++hy) {
@@ -356,13 +347,9 @@ constexpr int kCurvatureStrideBins = 4;
 // the cell, far below a saturated plume.
 constexpr double kCurvatureCeilingSpreads = 6.0;
 
-// Sorts three values in place (min, median, max).
-inline void Sort3(float& a, float& b, float& c) {
-  const float lo = std::min(a, b), hi = std::max(a, b);
-  a = std::min(lo, c);
-  const float m = std::max(lo, c);
-  b = std::min(m, hi);
-  c = std::max(m, hi);
+// The median of three values.
+inline float Median3(float a, float b, float c) {
+  return std::max(std::min(a, b), std::min(std::max(a, b), c));
 }
 
 // out = min(values, centre + half, ceiling).
@@ -425,11 +412,8 @@ __attribute__((target_clones("avx2", "default"))) void ClipToMedian9(
   for (int x = 1; x < n - 1; ++x) {
     const float a = std::max(std::max(lo[x - 1], lo[x]), lo[x + 1]);
     const float c = std::min(std::min(hi[x - 1], hi[x]), hi[x + 1]);
-    float m0 = mid[x - 1], m1 = mid[x], m2 = mid[x + 1];
-    Sort3(m0, m1, m2);
-    float p = a, q = m1, r = c;
-    Sort3(p, q, r);
-    out[x] = std::clamp(row[x], q - half[x], q + half[x]);
+    const float m = Median3(a, Median3(mid[x - 1], mid[x], mid[x + 1]), c);
+    out[x] = std::clamp(row[x], m - half[x], m + half[x]);
   }
 }
 
