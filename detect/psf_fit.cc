@@ -18,9 +18,25 @@ namespace {
 // below any centroid noise; it is only the fit's starting point.
 constexpr double kCentroidTolerancePx = 1e-4;
 constexpr int kCentroidMaxIterations = 20;
-// Parameter and function tolerances of the fit: a step of 1e-10 relative
-// is far below the noise of any parameter.
-constexpr double kFitTolerance = 1e-10;
+// The fit stops when a step changes chi2 (the sum of the whitened squared
+// residuals, in units of the noise) by less than this: a step worth 1e-3
+// sigma of the parameters it moves. A faint source's fit converges
+// linearly (its residuals, noise, are as large as its signal); with a
+// relative tolerance of 1e-10 on the cost many such fits ran out of
+// iterations, and their candidates went on to the footprint measurement.
+constexpr double kFitChi2Tolerance = 1e-6;
+// Step (relative to the parameter vector, whose norm is the flux's) and
+// gradient tolerances far below any parameter's noise: chi2 decides.
+constexpr double kFitStepTolerance = 1e-12;
+constexpr double kFitGradientTolerance = 1e-20;
+// A fit that ran out of iterations still converged when the Gauss-Newton
+// step left from its end, squared in units of the parameters' standard
+// deviations (the Newton decrement g' H^-1 g, g = J' r, H = J' J), is
+// below this. A faint source's fit converges linearly (at SNR 5 by ~0.87
+// per iteration: its residuals, the noise, are as large as its signal), so
+// the step underestimates the distance left by up to ~10x: 1e-6 keeps
+// that below 0.01 sigma.
+constexpr double kFitNewtonDecrementTolerance = 1e-6;
 
 // The whitened residuals of a window and the prior on its residual
 // background (parameter 3, r = b / sigma_b, last) as one function of the
@@ -79,12 +95,11 @@ bool SolveReweighted(PsfWindowCost* cost, double prior_sigma_e, const PsfFitOpti
   const WindowFunction function(*cost, prior_sigma_e);
   using Solver = ceres::TinySolver<WindowFunction>;
   Solver solver;
-  // TinySolver's function tolerance is on the change of sum r^2, absolute:
-  // relative to the sum of a good fit (~ the residual count).
+  // TinySolver's function tolerance is on the change of sum r^2 = chi2.
   solver.options.max_num_iterations = options.max_iterations;
-  solver.options.function_tolerance = kFitTolerance * function.NumResiduals();
-  solver.options.parameter_tolerance = kFitTolerance;
-  solver.options.gradient_tolerance = kFitTolerance * kFitTolerance;
+  solver.options.function_tolerance = kFitChi2Tolerance;
+  solver.options.parameter_tolerance = kFitStepTolerance;
+  solver.options.gradient_tolerance = kFitGradientTolerance;
   Solver::Parameters x = Eigen::Map<const Eigen::VectorXd>(params, cost->num_params());
   for (int pass = 0; pass < options.reweight_passes; ++pass) {
     cost->SetWeightsFrom(x.data());
@@ -274,6 +289,11 @@ PsfFitResult FitPsf(const PsfWindow& window, double u0_px, double v0_px, double 
   Eigen::LDLT<Eigen::MatrixXd> ldlt(info);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return result;
   const Eigen::MatrixXd cov = ldlt.solve(Eigen::MatrixXd::Identity(np, np));
+  if (!converged) {
+    Eigen::VectorXd gradient = j.transpose() * Eigen::Map<const Eigen::VectorXd>(residuals.data(), n);
+    if (prior) gradient(3) += params[3] / (prior_sigma_e * prior_sigma_e);
+    converged = gradient.dot(ldlt.solve(gradient)) < kFitNewtonDecrementTolerance;
+  }
 
   result.u_px = u0_px + params[0];
   result.v_px = v0_px + params[1];
