@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -35,6 +36,10 @@ constexpr double kPixelVariancePx2 = 1.0 / 12.0;
 // taken as twice the background-limited bound for the effective PSF width,
 // 4 pi (sigma^2 + 1/12) / snr^2, so a flagged detection is never overweighted.
 constexpr double kFallbackVarianceFactor = 2.0 * 4.0 * 3.141592653589793;
+// That variance [px^2] per axis, for PSF sigma [px] and the candidate's SNR.
+double FallbackVariancePx2(double sigma_px, double snr) {
+  return kFallbackVarianceFactor * (sigma_px * sigma_px + kPixelVariancePx2) / (snr * snr);
+}
 // The footprint of an extended source is its component box grown by this
 // many PSF sigmas, so the wings enter the intensity centroid.
 constexpr double kExtendedMarginSigma = 3.0;
@@ -1178,11 +1183,17 @@ void CentroidDetector::FindPeaks() {
   }
 }
 
-double CentroidDetector::MinNeighbourRatio(double sigma_px) {
+double CentroidDetector::MinNeighbourRatio(double sigma_px, int neighbours) {
   if (sigma_px != neighbour_ratio_sigma_px_) {
-    // Smallest (sum of the 4 neighbours) / (peak pixel) over subpixel
+    neighbour_ratio_.fill(-1.0);
+    neighbour_ratio_sigma_px_ = sigma_px;
+  }
+  double& ratio = neighbour_ratio_[static_cast<size_t>(neighbours)];
+  if (ratio < 0.0) {
+    // Smallest (sum of the neighbours present) / (peak pixel) over subpixel
     // positions within the peak pixel, on a 21 x 21 grid (the ratio is
     // smooth; the grid's error is far below the test's noise margin).
+    auto has = [&](int bit) { return (neighbours & bit) != 0 ? 1.0 : 0.0; };
     constexpr int kSteps = 20;
     double lowest = std::numeric_limits<double>::infinity();
     for (int i = 0; i <= kSteps; ++i) {
@@ -1190,17 +1201,16 @@ double CentroidDetector::MinNeighbourRatio(double sigma_px) {
         const double du = -0.5 + double(i) / kSteps, dv = -0.5 + double(j) / kSteps;
         const double x0 = IntegratedGaussian1D(0, du, sigma_px).value;
         const double y0 = IntegratedGaussian1D(0, dv, sigma_px).value;
-        const double xs = IntegratedGaussian1D(-1, du, sigma_px).value +
-                          IntegratedGaussian1D(1, du, sigma_px).value;
-        const double ys = IntegratedGaussian1D(-1, dv, sigma_px).value +
-                          IntegratedGaussian1D(1, dv, sigma_px).value;
+        const double xs = has(kLeft) * IntegratedGaussian1D(-1, du, sigma_px).value +
+                          has(kRight) * IntegratedGaussian1D(1, du, sigma_px).value;
+        const double ys = has(kUp) * IntegratedGaussian1D(-1, dv, sigma_px).value +
+                          has(kDown) * IntegratedGaussian1D(1, dv, sigma_px).value;
         lowest = std::min(lowest, (y0 * xs + x0 * ys) / (x0 * y0));
       }
     }
-    neighbour_ratio_ = lowest;
-    neighbour_ratio_sigma_px_ = sigma_px;
+    ratio = lowest;
   }
-  return neighbour_ratio_;
+  return ratio;
 }
 
 double CentroidDetector::AnnulusLevelAt(double u_px, double v_px) const {
@@ -1313,16 +1323,25 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
   }
 
   // Sharp artefact test: hot pixels and cosmic rays put their light in one
-  // pixel, a PSF at any subpixel position puts at least min_neighbour_ratio
-  // of its peak pixel into the four neighbours.
-  if (options_.sharp_reject_sigma > 0.0 && !(flags & (kFlagSaturated | kFlagNearEdge)) &&
-      peak.x > 0 && peak.y > 0 && peak.x + 1 < frame.cols && peak.y + 1 < frame.rows) {
+  // pixel, a PSF at any subpixel position puts at least a known fraction of
+  // its peak pixel into the four neighbours (into those inside the frame,
+  // for a peak on its edge: a hot pixel there was otherwise reported in
+  // every frame).
+  if (options_.sharp_reject_sigma > 0.0 && !(flags & kFlagSaturated)) {
     auto at = [&](int x, int y) { return (frame(y, x) - level_dn) * gain; };
     const double centre = at(peak.x, peak.y);
-    const double neighbours = at(peak.x - 1, peak.y) + at(peak.x + 1, peak.y) +
-                              at(peak.x, peak.y - 1) + at(peak.x, peak.y + 1);
-    const double r = MinNeighbourRatio(sigma);
-    const double var = 4.0 * noise_e * noise_e + std::max(0.0, neighbours) +
+    int present = 0, count = 0;
+    double neighbours = 0.0;
+    for (const auto& [dx, dy, bit] : {std::array<int, 3>{-1, 0, kLeft}, std::array<int, 3>{1, 0, kRight},
+                                      std::array<int, 3>{0, -1, kUp}, std::array<int, 3>{0, 1, kDown}}) {
+      const int x = peak.x + dx, y = peak.y + dy;
+      if (x < 0 || y < 0 || x >= frame.cols || y >= frame.rows) continue;
+      neighbours += at(x, y);
+      present |= bit;
+      ++count;
+    }
+    const double r = MinNeighbourRatio(sigma, present);
+    const double var = count * noise_e * noise_e + std::max(0.0, neighbours) +
                        r * r * (noise_e * noise_e + std::max(0.0, centre));
     if (neighbours < r * centre - options_.sharp_reject_sigma * std::sqrt(var)) return false;
   }
@@ -1341,6 +1360,21 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
   // the PSF fit of a bright (often resolved) source is ill-posed.
   const bool bad_chi2 =
       fit.dof > 0 && fit.chi2 / fit.dof > options_.extended_chi2_per_dof;
+  // A failed fit whose chi2 still fits a point (the faintest candidates: a
+  // flux that went negative, a centre that left the window, no
+  // convergence) shows no extent. Its footprint, relative to the mesh's
+  // smooth level, would measure the clutter around it as a bright extended
+  // source: it gets the windowed centroid instead, with a conservative
+  // variance, flagged kFlagFitFailed, and the matched filter's SNR.
+  if (!fit.usable && fit.dof > 0 && !bad_chi2 && !(flags & kFlagSaturated)) {
+    const double snr = std::max(static_cast<double>(peak.snr), 1.0);
+    detection->pixel = Eigen::Vector2d(u0, v0);
+    detection->pixel_covariance = FallbackVariancePx2(sigma, snr) * Eigen::Matrix2d::Identity();
+    detection->snr = snr;
+    detection->flux_e = snr * fit.flux_sigma_e;  // the flux the filter saw
+    detection->flags = flags | kFlagFitFailed;
+    return detection->snr >= options_.min_snr;
+  }
   const bool maybe_extended = !fit.usable || (flags & kFlagSaturated) ||
                               (!(flags & kFlagBlended) && bad_chi2);
   if (maybe_extended) {
@@ -1413,10 +1447,8 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
           // A failed fit of a compact source: the windowed centroid, with a
           // conservative variance.
           const double snr = std::max(static_cast<double>(peak.snr), 1.0);
-          const double var =
-              kFallbackVarianceFactor * (sigma * sigma + kPixelVariancePx2) / (snr * snr);
           detection->pixel = Eigen::Vector2d(u0, v0);
-          detection->pixel_covariance = var * Eigen::Matrix2d::Identity();
+          detection->pixel_covariance = FallbackVariancePx2(sigma, snr) * Eigen::Matrix2d::Identity();
           detection->snr = snr;
         }
         return detection->snr >= options_.min_snr;

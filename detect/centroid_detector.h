@@ -44,6 +44,13 @@
 //     plume fading after burn-out, an unresolved pair) is flagged
 //     kFlagShapeMismatch and its covariance is scaled by the reduced chi2
 //     and grown by the window's second moments in excess of the PSF's.
+//     A fit that fails (no convergence, negative flux, centre out of the
+//     window) while its chi2 still fits a point gives the windowed
+//     centroid with a conservative variance (kFlagFitFailed) and the
+//     matched filter's SNR, never a footprint measurement: that would
+//     count the clutter around a faint candidate as an extended source.
+//     Hot pixels are told from sources by their neighbours, also on the
+//     frame's edge (with the neighbours it has).
 //     Detections whose fitted SNR is below min_snr are dropped.
 //
 // Output: Detections with u, v [px] in the pixel convention of DESIGN.md,
@@ -53,6 +60,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -206,7 +214,11 @@ class CentroidDetector {
   Eigen::Vector2d AnnulusGradientAt(int x, int y) const;
   static Eigen::Matrix2d ExcessMoments(const PsfWindow& window, double u_px, double v_px,
                                        double sigma_px, double background_e);  // [px^2]
-  double MinNeighbourRatio(double sigma_px);
+  // The neighbours of a peak pixel inside the frame, as bits.
+  static constexpr int kLeft = 1, kRight = 2, kUp = 4, kDown = 8;
+  // Smallest (sum of the `neighbours` present) / (peak pixel) of a PSF of
+  // sigma_px centred anywhere within the peak pixel (cached).
+  double MinNeighbourRatio(double sigma_px, int neighbours);
 
   DetectOptions options_;
   BackgroundMesh mesh_;
@@ -245,7 +257,7 @@ class CentroidDetector {
   int last_source_count_ = 0;
   DetectStageTimes stage_times_;
   double annulus_px_ = 1.0;  // pixels in the full annulus
-  double neighbour_ratio_ = 0.0;
+  std::array<double, 16> neighbour_ratio_{};  // by neighbour bits; < 0: not computed
   double neighbour_ratio_sigma_px_ = -1.0;
   int bin_px_ = 1;
 };

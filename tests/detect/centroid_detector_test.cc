@@ -331,6 +331,27 @@ TEST(CentroidDetector, RejectsHotPixels) {
   EXPECT_EQ(DetectCentroids(frame, InfoFor(spec), keep).size(), 2u);
 }
 
+// Issue 4: a hot pixel on the frame's edge (a row, a column, a corner) has
+// fewer neighbours but is rejected all the same (the smoke scenario had one
+// on its last row, reported in every frame), and a source centred on the
+// edge row is still detected.
+TEST(CentroidDetector, RejectsHotPixelsOnTheFrameEdge) {
+  std::mt19937_64 rng(19);
+  SyntheticFrameSpec spec;
+  spec.psf_sigma_px = 0.7;
+  spec.sources = {{30.3, 63.0, FluxForSnr(spec, 40.0)}};
+  spec.hot_pixels = {{40, 63, FluxForSnr(spec, 40.0)},
+                     {0, 20, FluxForSnr(spec, 40.0)},
+                     {63, 0, FluxForSnr(spec, 40.0)}};
+  const cv::Mat1w frame = RenderSyntheticFrame(spec, rng);
+  const auto dets = DetectCentroids(frame, InfoFor(spec), {});
+  ASSERT_EQ(dets.size(), 1u);
+  EXPECT_LT((dets[0].pixel - Eigen::Vector2d(30.3, 63.0)).norm(), 0.3);
+  DetectOptions keep;
+  keep.sharp_reject_sigma = 0.0;
+  EXPECT_EQ(DetectCentroids(frame, InfoFor(spec), keep).size(), 4u);
+}
+
 TEST(CentroidDetector, WorksWithoutAGain) {
   std::mt19937_64 rng(13);
   SyntheticFrameSpec spec;

@@ -7,6 +7,7 @@
 
 #include <iostream>
 
+#include "detect/centroid_detector.h"
 #include "tests/testutil/testutil.h"
 
 namespace irtrack::apps {
@@ -34,6 +35,28 @@ TEST(Pipeline, SmokeScenarioFromPixelsToImpact) {
   EXPECT_LT(sub.impact_error_km, 5.0 * sub.crlb_cep50_km + 0.02);
   EXPECT_LT(sub.impact_error_km, 1.0);
   EXPECT_GT(paper.impact_error_km, sub.impact_error_km);
+  // Issue 4: in the midcourse (10 s after burn-out to 15 s before the
+  // terminal phase) nothing is resolved: no detection is flagged extended.
+  // A faint candidate whose PSF fit failed used to be measured on its
+  // footprint against the mesh's smooth level and reported as a bright
+  // extended source (~1.6 % of the reference run's frames), and a hot pixel
+  // on this run's last row was one in every frame (5 and 1199 here).
+  const double from_s = run.truth.BurnoutTime() + 10.0;
+  const double to_s = run.truth.Event("terminal").state.t_s - 15.0;
+  int extended = 0, frames_with_detections = 0;
+  for (const std::vector<Detection>& camera : run.detections) {
+    long long last_frame = -1;
+    for (const Detection& d : camera) {
+      if (d.t_s < from_s || d.t_s > to_s) continue;
+      if (d.frame_index != last_frame) ++frames_with_detections;
+      last_frame = d.frame_index;
+      if (d.flags & detect::kFlagExtended) ++extended;
+    }
+  }
+  std::cout << "midcourse: " << extended << " extended detections in " << frames_with_detections
+            << " frames with detections\n";
+  EXPECT_GT(frames_with_detections, 1000);
+  EXPECT_LE(extended, 2);
 }
 
 }  // namespace
