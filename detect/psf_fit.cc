@@ -42,7 +42,7 @@ constexpr double kFitNewtonDecrementTolerance = 1e-6;
 // background (parameter 3, r = b / sigma_b, last) as one function of the
 // parameters, for Ceres' TinySolver: a dense Levenberg-Marquardt for a few
 // parameters, without ceres::Problem's per-solve setup (a 7 x 7 window:
-// ~75 us per fit with two ceres::Solve, ~10 us with TinySolver).
+// ~75 us per fit with two ceres::Solve, ~19 us with TinySolver).
 class WindowFunction {
  public:
   using Scalar = double;
