@@ -1033,11 +1033,11 @@ void CentroidDetector::CalibrateSnr() {
       double scale = 1.0, mean = 0.0;
       for (int pass = 0; pass <= options_.background.clip_iterations; ++pass) {
         ClipSums sums;
-        AccumulateClipped(values.data(), n_values, static_cast<float>(mean),
-                          static_cast<float>(clip * scale), &sums);
+        const float centre = static_cast<float>(mean);
+        AccumulateClipped(values.data(), n_values, centre, static_cast<float>(clip * scale), &sums);
         if (sums.count < 2.0) break;
         const double offset = sums.sum / sums.count;
-        mean += offset;
+        mean = centre + offset;
         scale = std::sqrt(std::max(0.0, sums.sum2 / sums.count - offset * offset)) / ratio;
       }
       calibration_[static_cast<size_t>(j) * nx + i] = static_cast<float>(std::max(1.0, scale));
@@ -1192,13 +1192,18 @@ double CentroidDetector::MinNeighbourRatio(double sigma_px, int neighbours) {
   if (ratio < 0.0) {
     // Smallest (sum of the neighbours present) / (peak pixel) over subpixel
     // positions within the peak pixel, on a 21 x 21 grid (the ratio is
-    // smooth; the grid's error is far below the test's noise margin).
+    // smooth; the grid's error is far below the test's noise margin). On
+    // a side without a neighbour (the frame's edge) the centre may also lie
+    // up to half a pixel beyond the frame.
     auto has = [&](int bit) { return (neighbours & bit) != 0 ? 1.0 : 0.0; };
+    const double u_lo = has(kLeft) ? -0.5 : -1.0, u_hi = has(kRight) ? 0.5 : 1.0;
+    const double v_lo = has(kUp) ? -0.5 : -1.0, v_hi = has(kDown) ? 0.5 : 1.0;
     constexpr int kSteps = 20;
     double lowest = std::numeric_limits<double>::infinity();
     for (int i = 0; i <= kSteps; ++i) {
       for (int j = 0; j <= kSteps; ++j) {
-        const double du = -0.5 + double(i) / kSteps, dv = -0.5 + double(j) / kSteps;
+        const double du = u_lo + (u_hi - u_lo) * i / kSteps;
+        const double dv = v_lo + (v_hi - v_lo) * j / kSteps;
         const double x0 = IntegratedGaussian1D(0, du, sigma_px).value;
         const double y0 = IntegratedGaussian1D(0, dv, sigma_px).value;
         const double xs = has(kLeft) * IntegratedGaussian1D(-1, du, sigma_px).value +
@@ -1365,15 +1370,17 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
   // convergence) shows no extent. Its footprint, relative to the mesh's
   // smooth level, would measure the clutter around it as a bright extended
   // source: it gets the windowed centroid instead, with a conservative
-  // variance, flagged kFlagFitFailed, and the matched filter's SNR.
+  // variance, flagged kFlagFitFailed, the matched filter's SNR and the
+  // linear flux there (not the failed fit's: its flux and sigma are those
+  // of wherever it ended).
   if (!fit.usable && fit.dof > 0 && !bad_chi2 && !(flags & kFlagSaturated)) {
     const double snr = std::max(static_cast<double>(peak.snr), 1.0);
     detection->pixel = Eigen::Vector2d(u0, v0);
     detection->pixel_covariance = FallbackVariancePx2(sigma, snr) * Eigen::Matrix2d::Identity();
     detection->snr = snr;
-    detection->flux_e = snr * fit.flux_sigma_e;  // the flux the filter saw
+    detection->flux_e = LinearFluxAt(w, u0, v0, sigma);
     detection->flags = flags | kFlagFitFailed;
-    return detection->snr >= options_.min_snr;
+    return detection->flux_e > 0.0 && detection->snr >= options_.min_snr;
   }
   const bool maybe_extended = !fit.usable || (flags & kFlagSaturated) ||
                               (!(flags & kFlagBlended) && bad_chi2);

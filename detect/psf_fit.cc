@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "detect/psf_model.h"
 
@@ -95,8 +96,9 @@ bool SolveReweighted(PsfWindowCost* cost, double prior_sigma_e, const PsfFitOpti
   const WindowFunction function(*cost, prior_sigma_e);
   using Solver = ceres::TinySolver<WindowFunction>;
   Solver solver;
-  // TinySolver's function tolerance is on the change of sum r^2 = chi2.
-  solver.options.max_num_iterations = options.max_iterations;
+  // TinySolver's function tolerance is on the change of sum r^2 = chi2;
+  // its iteration count includes the first evaluation (max - 1 steps).
+  solver.options.max_num_iterations = options.max_iterations + 1;
   solver.options.function_tolerance = kFitChi2Tolerance;
   solver.options.parameter_tolerance = kFitStepTolerance;
   solver.options.gradient_tolerance = kFitGradientTolerance;
@@ -112,7 +114,50 @@ bool SolveReweighted(PsfWindowCost* cost, double prior_sigma_e, const PsfFitOpti
   return true;
 }
 
+// The Newton decrement g' H^-1 g of the fit at `params` (g = J' r and
+// H = J' J with the background prior's terms): the Gauss-Newton step left,
+// squared in units of the parameters' standard deviations. Infinite when it
+// cannot be evaluated.
+double NewtonDecrement(const PsfWindowCost& cost, double prior_sigma_e, const double* params) {
+  const int n = cost.num_residuals(), np = cost.num_params();
+  std::vector<double> residuals(n), jacobian(static_cast<size_t>(n) * np);
+  const double* parameter_blocks[] = {params};
+  double* jacobian_blocks[] = {jacobian.data()};
+  if (!cost.Evaluate(parameter_blocks, residuals.data(), jacobian_blocks)) {
+    return std::numeric_limits<double>::infinity();
+  }
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> j(
+      jacobian.data(), n, np);
+  Eigen::MatrixXd h = j.transpose() * j;
+  Eigen::VectorXd g = j.transpose() * Eigen::Map<const Eigen::VectorXd>(residuals.data(), n);
+  if (prior_sigma_e > 0.0) {
+    h(3, 3) += 1.0 / (prior_sigma_e * prior_sigma_e);
+    g(3) += params[3] / (prior_sigma_e * prior_sigma_e);
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return std::numeric_limits<double>::infinity();
+  const double decrement = g.dot(ldlt.solve(g));
+  return std::isfinite(decrement) ? decrement : std::numeric_limits<double>::infinity();
+}
+
 }  // namespace
+
+double LinearFluxAt(const PsfWindow& window, double u_px, double v_px, double sigma_px) {
+  std::vector<PixelFraction> ex(window.width_px), ey(window.height_px);
+  IntegratedGaussianRun(window.x0_px, window.width_px, u_px, sigma_px, ex.data());
+  IntegratedGaussianRun(window.y0_px, window.height_px, v_px, sigma_px, ey.data());
+  double sdm = 0.0, smm = 0.0;
+  for (int r = 0; r < window.height_px; ++r) {
+    for (int c = 0; c < window.width_px; ++c) {
+      const int k = r * window.width_px + c;
+      if (!window.valid[k]) continue;
+      const double m = ey[r].value * ex[c].value;
+      sdm += m * window.value_e[k];
+      smm += m * m;
+    }
+  }
+  return smm > 0.0 ? sdm / smm : 0.0;
+}
 
 PsfWindowCost::PsfWindowCost(const PsfWindow& window, double u_ref_px, double v_ref_px,
                              double sigma_px, bool fit_sigma)
@@ -235,23 +280,7 @@ PsfFitResult FitPsf(const PsfWindow& window, double u0_px, double v0_px, double 
   if (n <= np) return result;
 
   // Linear flux at the start position, residual background zero.
-  double params[5] = {0.0, 0.0, 0.0, 0.0, sigma_px};
-  {
-    std::vector<PixelFraction> ex(window.width_px), ey(window.height_px);
-    IntegratedGaussianRun(window.x0_px, window.width_px, u0_px, sigma_px, ex.data());
-    IntegratedGaussianRun(window.y0_px, window.height_px, v0_px, sigma_px, ey.data());
-    double sdm = 0.0, smm = 0.0;
-    for (int r = 0; r < window.height_px; ++r) {
-      for (int c = 0; c < window.width_px; ++c) {
-        const int k = r * window.width_px + c;
-        if (!window.valid[k]) continue;
-        const double m = ey[r].value * ex[c].value;
-        sdm += m * window.value_e[k];
-        smm += m * m;
-      }
-    }
-    params[2] = smm > 0.0 ? sdm / smm : 0.0;
-  }
+  double params[5] = {0.0, 0.0, LinearFluxAt(window, u0_px, v0_px, sigma_px), 0.0, sigma_px};
 
   // Unconstrained; the bounds are enforced on the solution: a centre
   // outside the window (half a pixel beyond its edge pixels) makes the fit
@@ -263,16 +292,23 @@ PsfFitResult FitPsf(const PsfWindow& window, double u0_px, double v0_px, double 
   if (!SolveReweighted(&cost, prior_sigma_e, options, params, &result.iterations, &converged)) {
     return result;
   }
+  std::optional<PsfWindowCost> fixed;  // sigma held at its active bound
   if (options.fit_sigma) {
     const double lo = options.min_sigma_ratio * sigma_px, hi = options.max_sigma_ratio * sigma_px;
     if (!(params[4] >= lo && params[4] <= hi)) {
       params[4] = std::clamp(params[4], lo, hi);
-      PsfWindowCost fixed(window, u0_px, v0_px, params[4], false);
-      if (!SolveReweighted(&fixed, prior_sigma_e, options, params, &result.iterations, &converged)) {
+      fixed.emplace(window, u0_px, v0_px, params[4], false);
+      if (!SolveReweighted(&*fixed, prior_sigma_e, options, params, &result.iterations, &converged)) {
         return result;
       }
       cost.SetWeightsFrom(params);  // the covariance's weights, at the solution
     }
+  }
+  // A fit out of iterations may still have converged (linearly): the step
+  // left, on the parameters the last solve was free in and with its weights.
+  if (!converged) {
+    converged = NewtonDecrement(fixed ? *fixed : cost, prior_sigma_e, params) <
+                kFitNewtonDecrementTolerance;
   }
 
   // Covariance from the whitened Jacobian at the solution.
@@ -289,11 +325,6 @@ PsfFitResult FitPsf(const PsfWindow& window, double u0_px, double v0_px, double 
   Eigen::LDLT<Eigen::MatrixXd> ldlt(info);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return result;
   const Eigen::MatrixXd cov = ldlt.solve(Eigen::MatrixXd::Identity(np, np));
-  if (!converged) {
-    Eigen::VectorXd gradient = j.transpose() * Eigen::Map<const Eigen::VectorXd>(residuals.data(), n);
-    if (prior) gradient(3) += params[3] / (prior_sigma_e * prior_sigma_e);
-    converged = gradient.dot(ldlt.solve(gradient)) < kFitNewtonDecrementTolerance;
-  }
 
   result.u_px = u0_px + params[0];
   result.v_px = v0_px + params[1];

@@ -102,6 +102,10 @@ class PsfWindowCost : public ceres::CostFunction {
 // false (and leaves u, v at the start) when the weighted sum is not positive.
 bool WindowedCentroid(const PsfWindow& window, double sigma_px, double* u_px, double* v_px);
 
+// Least-squares flux [e-] of a PSF of sigma_px at (u, v) over the window's
+// valid pixels (unweighted, residual background zero; 0 without pixels).
+double LinearFluxAt(const PsfWindow& window, double u_px, double v_px, double sigma_px);
+
 // Fits the window starting at (u0, v0) with flux from a linear fit there.
 PsfFitResult FitPsf(const PsfWindow& window, double u0_px, double v0_px, double sigma_px,
                     const PsfFitOptions& options);

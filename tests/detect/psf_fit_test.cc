@@ -170,6 +170,16 @@ TEST(FitPsf, NoiseOnlyWindowEndsCleanly) {
   }
 }
 
+TEST(LinearFluxAt, RecoversTheFluxOfANoiselessSourceAtItsPosition) {
+  PsfWindow w = MakeWindow(14.37, 24.81, 8000.0, 1.2, 0.0);
+  EXPECT_NEAR(LinearFluxAt(w, 14.37, 24.81, 1.2), 8000.0, 1e-3);
+  w.valid[static_cast<size_t>(4 * w.width_px + 4)] = 0;  // a pixel left out changes nothing
+  EXPECT_NEAR(LinearFluxAt(w, 14.37, 24.81, 1.2), 8000.0, 1e-3);
+  EXPECT_LT(LinearFluxAt(w, 16.5, 27.0, 1.2), 8000.0);  // off the source: less
+  std::fill(w.valid.begin(), w.valid.end(), 0);
+  EXPECT_EQ(LinearFluxAt(w, 14.37, 24.81, 1.2), 0.0);
+}
+
 TEST(WindowedCentroid, StartsNearTheSource) {
   const PsfWindow w = MakeWindow(14.37, 24.81, 8000.0, 1.0, 0.0);
   double u = 14.0, v = 25.0;
