@@ -40,6 +40,9 @@ constexpr double kFallbackVarianceFactor = 2.0 * 4.0 * 3.141592653589793;
 double FallbackVariancePx2(double sigma_px, double snr) {
   return kFallbackVarianceFactor * (sigma_px * sigma_px + kPixelVariancePx2) / (snr * snr);
 }
+// The rest of a hot pixel's window is fitted when its summed flux exceeds
+// this many sigma of its noise (a source beside the hot pixel).
+constexpr double kHotPixelRestSnr = 3.0;
 // The footprint of an extended source is its component box grown by this
 // many PSF sigmas, so the wings enter the intensity centroid.
 constexpr double kExtendedMarginSigma = 3.0;
@@ -1332,6 +1335,7 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
   // its peak pixel into the four neighbours (into those inside the frame,
   // for a peak on its edge: a hot pixel there was otherwise reported in
   // every frame).
+  double candidate_snr = peak.snr;  // for a fallback centroid
   if (options_.sharp_reject_sigma > 0.0 && !(flags & kFlagSaturated)) {
     auto at = [&](int x, int y) { return (frame(y, x) - level_dn) * gain; };
     const double centre = at(peak.x, peak.y);
@@ -1348,7 +1352,24 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
     const double r = MinNeighbourRatio(sigma, present);
     const double var = count * noise_e * noise_e + std::max(0.0, neighbours) +
                        r * r * (noise_e * noise_e + std::max(0.0, centre));
-    if (neighbours < r * centre - options_.sharp_reject_sigma * std::sqrt(var)) return false;
+    if (neighbours < r * centre - options_.sharp_reject_sigma * std::sqrt(var)) {
+      // A hot pixel. A source beside it (a target crossing it merges with
+      // it into one peak and was lost for seconds) is still measured on the
+      // rest of the window: the pixel is left out, and the rest is fitted
+      // when its summed flux is significant (the frame's isolated hot
+      // pixels cost ~50 additions each).
+      w.valid[static_cast<size_t>(peak.y - y0) * w.width_px + (peak.x - x0)] = 0;
+      double sum = 0.0;
+      int valid = 0;
+      for (size_t k = 0; k < w.value_e.size(); ++k) {
+        if (!w.valid[k]) continue;
+        sum += w.value_e[k];
+        ++valid;
+      }
+      const double rest_snr = valid > 0 ? sum / (noise_e * std::sqrt(double(valid))) : 0.0;
+      if (!(rest_snr > kHotPixelRestSnr)) return false;
+      candidate_snr = rest_snr;
+    }
   }
 
   const double effective_sigma = std::sqrt(sigma * sigma + kPixelVariancePx2);
@@ -1374,7 +1395,7 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
   // linear flux there (not the failed fit's: its flux and sigma are those
   // of wherever it ended).
   if (!fit.usable && fit.dof > 0 && !bad_chi2 && !(flags & kFlagSaturated)) {
-    const double snr = std::max(static_cast<double>(peak.snr), 1.0);
+    const double snr = std::max(candidate_snr, 1.0);
     detection->pixel = Eigen::Vector2d(u0, v0);
     detection->pixel_covariance = FallbackVariancePx2(sigma, snr) * Eigen::Matrix2d::Identity();
     detection->snr = snr;
@@ -1453,7 +1474,7 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
         if (!wide && !(flags & kFlagSaturated)) {
           // A failed fit of a compact source: the windowed centroid, with a
           // conservative variance.
-          const double snr = std::max(static_cast<double>(peak.snr), 1.0);
+          const double snr = std::max(candidate_snr, 1.0);
           detection->pixel = Eigen::Vector2d(u0, v0);
           detection->pixel_covariance = FallbackVariancePx2(sigma, snr) * Eigen::Matrix2d::Identity();
           detection->snr = snr;

@@ -352,6 +352,34 @@ TEST(CentroidDetector, RejectsHotPixelsOnTheFrameEdge) {
   EXPECT_EQ(DetectCentroids(frame, InfoFor(spec), keep).size(), 4u);
 }
 
+// Issue 4: a target crossing a hot pixel merges with it into one peak of
+// the filtered image; the hot pixel is left out and the target measured on
+// the rest of the window (the smoke scenario lost its target for 3.5 s and
+// split its track there). An isolated hot pixel still gives nothing.
+TEST(CentroidDetector, TargetBesideAHotPixelIsStillMeasured) {
+  SyntheticFrameSpec spec;
+  spec.psf_sigma_px = 0.7;
+  int found = 0, trials = 0;
+  double worst_px = 0.0;
+  std::mt19937_64 rng(23);
+  for (const double offset : {0.6, 1.0, 1.4, 2.0}) {
+    const Eigen::Vector2d target(30.0 + offset, 30.3);
+    spec.sources = {{target.x(), target.y(), FluxForSnr(spec, 30.0)}};
+    spec.hot_pixels = {{30, 30, 2.0 * FluxForSnr(spec, 30.0)}, {50, 12, FluxForSnr(spec, 40.0)}};
+    for (int k = 0; k < 5; ++k, ++trials) {
+      const cv::Mat1w frame = RenderSyntheticFrame(spec, rng);
+      const auto dets = DetectCentroids(frame, InfoFor(spec), {});
+      EXPECT_EQ(Nearest(dets, Eigen::Vector2d(50, 12), 2.0), nullptr);
+      const Detection* d = Nearest(dets, target, 1.5);
+      if (d == nullptr) continue;
+      ++found;
+      worst_px = std::max(worst_px, (d->pixel - target).norm());
+    }
+  }
+  EXPECT_EQ(found, trials);
+  EXPECT_LT(worst_px, 0.3);
+}
+
 TEST(CentroidDetector, WorksWithoutAGain) {
   std::mt19937_64 rng(13);
   SyntheticFrameSpec spec;
