@@ -114,29 +114,45 @@ bool SolveReweighted(PsfWindowCost* cost, double prior_sigma_e, const PsfFitOpti
   return true;
 }
 
-// The Newton decrement g' H^-1 g of the fit at `params` (g = J' r and
-// H = J' J with the background prior's terms): the Gauss-Newton step left,
-// squared in units of the parameters' standard deviations. Infinite when it
-// cannot be evaluated.
-double NewtonDecrement(const PsfWindowCost& cost, double prior_sigma_e, const double* params) {
+// The normal equations of the whitened fit at `params`: H = J' J and
+// g = J' r with the background prior's terms, and the pixels' residuals.
+struct NormalEquations {
+  Eigen::MatrixXd h;
+  Eigen::VectorXd g;
+  Eigen::VectorXd residuals;  // the pixels' (not the prior's)
+};
+
+// False when the cost cannot be evaluated there.
+bool EvaluateNormalEquations(const PsfWindowCost& cost, double prior_sigma_e, const double* params,
+                             NormalEquations* out) {
   const int n = cost.num_residuals(), np = cost.num_params();
-  std::vector<double> residuals(n), jacobian(static_cast<size_t>(n) * np);
+  out->residuals.resize(n);
+  std::vector<double> jacobian(static_cast<size_t>(n) * np);
   const double* parameter_blocks[] = {params};
   double* jacobian_blocks[] = {jacobian.data()};
-  if (!cost.Evaluate(parameter_blocks, residuals.data(), jacobian_blocks)) {
-    return std::numeric_limits<double>::infinity();
-  }
+  if (!cost.Evaluate(parameter_blocks, out->residuals.data(), jacobian_blocks)) return false;
   const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> j(
       jacobian.data(), n, np);
-  Eigen::MatrixXd h = j.transpose() * j;
-  Eigen::VectorXd g = j.transpose() * Eigen::Map<const Eigen::VectorXd>(residuals.data(), n);
+  out->h = j.transpose() * j;
+  out->g = j.transpose() * out->residuals;
   if (prior_sigma_e > 0.0) {
-    h(3, 3) += 1.0 / (prior_sigma_e * prior_sigma_e);
-    g(3) += params[3] / (prior_sigma_e * prior_sigma_e);
+    out->h(3, 3) += 1.0 / (prior_sigma_e * prior_sigma_e);
+    out->g(3) += params[3] / (prior_sigma_e * prior_sigma_e);
   }
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
+  return true;
+}
+
+// The Newton decrement g' H^-1 g of the fit at `params`: the Gauss-Newton
+// step left, squared in units of the parameters' standard deviations.
+// Infinite when it cannot be evaluated.
+double NewtonDecrement(const PsfWindowCost& cost, double prior_sigma_e, const double* params) {
+  NormalEquations eq;
+  if (!EvaluateNormalEquations(cost, prior_sigma_e, params, &eq)) {
+    return std::numeric_limits<double>::infinity();
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(eq.h);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return std::numeric_limits<double>::infinity();
-  const double decrement = g.dot(ldlt.solve(g));
+  const double decrement = eq.g.dot(ldlt.solve(eq.g));
   return std::isfinite(decrement) ? decrement : std::numeric_limits<double>::infinity();
 }
 
@@ -287,7 +303,6 @@ PsfFitResult FitPsf(const PsfWindow& window, double u0_px, double v0_px, double 
   // unusable, and a fitted sigma beyond its range is the constrained
   // optimum's active bound: fitted again with sigma fixed there.
   const double prior_sigma_e = window.background_prior_sigma_e;
-  const bool prior = prior_sigma_e > 0.0;
   bool converged = false;
   if (!SolveReweighted(&cost, prior_sigma_e, options, params, &result.iterations, &converged)) {
     return result;
@@ -312,17 +327,9 @@ PsfFitResult FitPsf(const PsfWindow& window, double u0_px, double v0_px, double 
   }
 
   // Covariance from the whitened Jacobian at the solution.
-  std::vector<double> residuals(n), jacobian(static_cast<size_t>(n) * np);
-  const double* parameter_blocks[] = {params};
-  double* jacobian_blocks[] = {jacobian.data()};
-  if (!cost.Evaluate(parameter_blocks, residuals.data(), jacobian_blocks)) return result;
-  Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> j(
-      jacobian.data(), n, np);
-  Eigen::MatrixXd info = j.transpose() * j;
-  if (prior) {
-    info(3, 3) += 1.0 / (window.background_prior_sigma_e * window.background_prior_sigma_e);
-  }
-  Eigen::LDLT<Eigen::MatrixXd> ldlt(info);
+  NormalEquations eq;
+  if (!EvaluateNormalEquations(cost, prior_sigma_e, params, &eq)) return result;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt(eq.h);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return result;
   const Eigen::MatrixXd cov = ldlt.solve(Eigen::MatrixXd::Identity(np, np));
 
@@ -333,7 +340,7 @@ PsfFitResult FitPsf(const PsfWindow& window, double u0_px, double v0_px, double 
   if (options.fit_sigma) result.sigma_px = params[4];
   result.covariance_px2 = cov.topLeftCorner(2, 2);
   result.flux_sigma_e = std::sqrt(std::max(0.0, cov(2, 2)));
-  result.chi2 = Eigen::Map<const Eigen::VectorXd>(residuals.data(), n).squaredNorm();
+  result.chi2 = eq.residuals.squaredNorm();
   result.dof = n - np;
   result.usable = converged && result.flux_e > 0.0 && result.covariance_px2.allFinite() &&
                   result.covariance_px2(0, 0) > 0.0 && result.covariance_px2(1, 1) > 0.0 &&
