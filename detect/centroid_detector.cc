@@ -1394,11 +1394,16 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
   // variance, flagged kFlagFitFailed, the matched filter's SNR and the
   // linear flux there (not the failed fit's: its flux and sigma are those
   // of wherever it ended).
-  if (!fit.usable && fit.dof > 0 && !bad_chi2 && !(flags & kFlagSaturated)) {
+  // The fallback of a failed fit of a compact source: the windowed centroid
+  // with a conservative variance and the candidate's SNR.
+  auto use_windowed_centroid = [&] {
     const double snr = std::max(candidate_snr, 1.0);
     detection->pixel = Eigen::Vector2d(u0, v0);
     detection->pixel_covariance = FallbackVariancePx2(sigma, snr) * Eigen::Matrix2d::Identity();
     detection->snr = snr;
+  };
+  if (!fit.usable && fit.dof > 0 && !bad_chi2 && !(flags & kFlagSaturated)) {
+    use_windowed_centroid();
     detection->flux_e = LinearFluxAt(w, u0, v0, sigma);
     detection->flags = flags | kFlagFitFailed;
     return detection->flux_e > 0.0 && detection->snr >= options_.min_snr;
@@ -1471,14 +1476,7 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
         detection->flux_e = s;
         detection->snr = s / std::sqrt(var_flux);
         detection->flags = flags;
-        if (!wide && !(flags & kFlagSaturated)) {
-          // A failed fit of a compact source: the windowed centroid, with a
-          // conservative variance.
-          const double snr = std::max(candidate_snr, 1.0);
-          detection->pixel = Eigen::Vector2d(u0, v0);
-          detection->pixel_covariance = FallbackVariancePx2(sigma, snr) * Eigen::Matrix2d::Identity();
-          detection->snr = snr;
-        }
+        if (!wide && !(flags & kFlagSaturated)) use_windowed_centroid();
         return detection->snr >= options_.min_snr;
       }
     } else if (!fit.usable) {

@@ -314,21 +314,31 @@ TEST(CentroidDetector, ExtendedPlumeIsOneDetectionAtItsCentroid) {
   EXPECT_NEAR(dets[0].flux_e / s, 1.0, 0.05);
 }
 
+// One frame of `spec` (one source, hot pixels): with the sharp-artefact
+// test only the source is detected, within tolerance_px; without it every
+// source and hot pixel is.
+void ExpectOnlyTheSourceSurvives(const SyntheticFrameSpec& spec, std::uint64_t seed,
+                                 double tolerance_px) {
+  std::mt19937_64 rng(seed);
+  const cv::Mat1w frame = RenderSyntheticFrame(spec, rng);
+  const auto dets = DetectCentroids(frame, InfoFor(spec), {});
+  ASSERT_EQ(dets.size(), 1u);
+  const Eigen::Vector2d source(spec.sources[0].u_px, spec.sources[0].v_px);
+  EXPECT_LT((dets[0].pixel - source).norm(), tolerance_px);
+  DetectOptions keep;
+  keep.sharp_reject_sigma = 0.0;
+  EXPECT_EQ(DetectCentroids(frame, InfoFor(spec), keep).size(),
+            spec.sources.size() + spec.hot_pixels.size());
+}
+
 // A hot pixel as bright as a real source holds its light in one pixel: it is
 // rejected before the fit, the source is kept; with the test off both stay.
 TEST(CentroidDetector, RejectsHotPixels) {
-  std::mt19937_64 rng(17);
   SyntheticFrameSpec spec;
   spec.psf_sigma_px = 0.7;
   spec.sources = {{20.3, 30.6, FluxForSnr(spec, 40.0)}};
   spec.hot_pixels = {{45, 20, FluxForSnr(spec, 40.0)}};
-  const cv::Mat1w frame = RenderSyntheticFrame(spec, rng);
-  const auto dets = DetectCentroids(frame, InfoFor(spec), {});
-  ASSERT_EQ(dets.size(), 1u);
-  EXPECT_LT((dets[0].pixel - Eigen::Vector2d(20.3, 30.6)).norm(), 0.2);
-  DetectOptions keep;
-  keep.sharp_reject_sigma = 0.0;
-  EXPECT_EQ(DetectCentroids(frame, InfoFor(spec), keep).size(), 2u);
+  ExpectOnlyTheSourceSurvives(spec, 17, 0.2);
 }
 
 // Issue 4: a hot pixel on the frame's edge (a row, a column, a corner) has
@@ -336,20 +346,13 @@ TEST(CentroidDetector, RejectsHotPixels) {
 // on its last row, reported in every frame), and a source centred on the
 // edge row is still detected.
 TEST(CentroidDetector, RejectsHotPixelsOnTheFrameEdge) {
-  std::mt19937_64 rng(19);
   SyntheticFrameSpec spec;
   spec.psf_sigma_px = 0.7;
   spec.sources = {{30.3, 63.0, FluxForSnr(spec, 40.0)}};
   spec.hot_pixels = {{40, 63, FluxForSnr(spec, 40.0)},
                      {0, 20, FluxForSnr(spec, 40.0)},
                      {63, 0, FluxForSnr(spec, 40.0)}};
-  const cv::Mat1w frame = RenderSyntheticFrame(spec, rng);
-  const auto dets = DetectCentroids(frame, InfoFor(spec), {});
-  ASSERT_EQ(dets.size(), 1u);
-  EXPECT_LT((dets[0].pixel - Eigen::Vector2d(30.3, 63.0)).norm(), 0.3);
-  DetectOptions keep;
-  keep.sharp_reject_sigma = 0.0;
-  EXPECT_EQ(DetectCentroids(frame, InfoFor(spec), keep).size(), 4u);
+  ExpectOnlyTheSourceSurvives(spec, 19, 0.3);
 }
 
 // Issue 4: a target crossing a hot pixel merges with it into one peak of
