@@ -19,4 +19,4 @@ irtrack_add_library(NAME irtrack_detect
        PkgConfig::CFITSIO Threads::Threads)
 # The hot loops carry "#pragma omp simd reduction" so float sums vectorize;
 # this enables only that pragma (no OpenMP runtime).
-target_compile_options(irtrack_detect PRIVATE -fopenmp-simd)
+target_compile_options(irtrack_detect PRIVATE -fopenmp-simd -mprefer-vector-width=512)

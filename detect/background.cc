@@ -48,7 +48,7 @@ std::vector<int> CellEdges(int size_px, int cell_px) {
 // window) the rank of each candidate is counted against all values in a
 // branch-free loop the compiler vectorizes: a few hundred vector compares
 // instead of the ~150 mispredicted branches of a selection, about 3x faster.
-__attribute__((target_clones("avx2", "default"))) float SelectKth(float* values, int n, int k) {
+IRTRACK_DETECT_CLONES float SelectKth(float* values, int n, int k) {
   constexpr int kMaxRankCount = 64;
   if (n > kMaxRankCount) {
     std::nth_element(values, values + k, values + n);
@@ -93,13 +93,13 @@ void MedianFilterGrid(std::vector<float>* values, int nx, int ny, int width,
 }
 
 
-__attribute__((target_clones("avx2", "default"))) void AccumulateRow(const std::uint16_t* in,
+IRTRACK_DETECT_CLONES void AccumulateRow(const std::uint16_t* in,
                                                                        int width, float* acc) {
   for (int x = 0; x < width; ++x) acc[x] += static_cast<float>(in[x]);
 }
 
 // out[k] = scale * (sum of in[k * group .. k * group + group - 1]).
-__attribute__((target_clones("avx2", "default"))) void SumGroups(const float* in, int count,
+IRTRACK_DETECT_CLONES void SumGroups(const float* in, int count,
                                                                    int group, float scale,
                                                                    float* out) {
   if (group == 4) {
@@ -116,7 +116,7 @@ __attribute__((target_clones("avx2", "default"))) void SumGroups(const float* in
 }
 
 // out[x] = row[x + 1] - row[x] for x < n - 1 (exact in float).
-__attribute__((target_clones("avx2", "default"))) void PixelDifferences(
+IRTRACK_DETECT_CLONES void PixelDifferences(
     const std::uint16_t* row, int n, float* out) {
   for (int x = 0; x < n - 1; ++x) {
     out[x] = static_cast<float>(static_cast<int>(row[x + 1]) - static_cast<int>(row[x]));
@@ -125,7 +125,7 @@ __attribute__((target_clones("avx2", "default"))) void PixelDifferences(
 
 // Means of 2 x 2 blocks of two full rows: out[k] for the columns 2k, 2k + 1
 // (integer sums, exact).
-__attribute__((target_clones("avx2", "default"))) void BinPairs2(const std::uint16_t* r0,
+IRTRACK_DETECT_CLONES void BinPairs2(const std::uint16_t* r0,
                                                                    const std::uint16_t* r1,
                                                                    int count, float* out) {
   for (int k = 0; k < count; ++k) {
@@ -167,40 +167,47 @@ void MedianAndScale(std::vector<float>* values, double* median, double* scale) {
 }  // namespace
 
 // Two blocks of 8 values per step, each sum kept in two registers, so the
-// additions of a step do not wait for those of the step before. Float
-// partial sums of a cell's values (about a thousand offsets below a few
-// thousand DN) lose nothing that matters; the count is exact.
+// additions of a step do not wait for those of the step before; the sums
+// run on over all the rows (a cell's rows are read where they lie, not
+// copied). Float partial sums of a cell's values (about a thousand offsets
+// below a few thousand DN) lose nothing that matters; the count is exact.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"  // the blocks never cross a call (float_block.h)
-__attribute__((target_clones("avx2", "default"))) void AccumulateClipped(
-    const float* values, int n, float centre, float half_range, ClipSums* sums) {
+IRTRACK_DETECT_CLONES void AccumulateClipped(const float* const* rows, int n_rows, int n,
+                                             float centre, float half_range, ClipSums* sums) {
   FloatBlock s1a = {}, s1b = {}, s2a = {}, s2b = {};
   MaskBlock ca = {}, cb = {};
-  int x = 0;
-  for (; x + 2 * kFloatBlock <= n; x += 2 * kFloatBlock) {
-    const FloatBlock da = LoadBlock(values + x) - centre;
-    const FloatBlock db = LoadBlock(values + x + kFloatBlock) - centre;
-    const MaskBlock ka = (da >= -half_range) & (da <= half_range);
-    const MaskBlock kb = (db >= -half_range) & (db <= half_range);
-    const FloatBlock ea = ka ? da : 0.0f, eb = kb ? db : 0.0f;
-    s1a += ea;
-    s1b += eb;
-    s2a += ea * ea;
-    s2b += eb * eb;
-    ca -= ka;  // a set lane is -1
-    cb -= kb;
-  }
-  float s1 = SumLanes(s1a + s1b), s2 = SumLanes(s2a + s2b);
-  const MaskBlock c = ca + cb;
-  int count = ((c[0] + c[1]) + (c[2] + c[3])) + ((c[4] + c[5]) + (c[6] + c[7]));
-  for (; x < n; ++x) {
-    const float d = values[x] - centre;
-    if (d >= -half_range && d <= half_range) {
-      s1 += d;
-      s2 += d * d;
-      ++count;
+  float s1 = 0.0f, s2 = 0.0f;
+  int count = 0;
+  for (int r = 0; r < n_rows; ++r) {
+    const float* values = rows[r];
+    int x = 0;
+    for (; x + 2 * kFloatBlock <= n; x += 2 * kFloatBlock) {
+      const FloatBlock da = LoadBlock(values + x) - centre;
+      const FloatBlock db = LoadBlock(values + x + kFloatBlock) - centre;
+      const MaskBlock ka = (da >= -half_range) & (da <= half_range);
+      const MaskBlock kb = (db >= -half_range) & (db <= half_range);
+      const FloatBlock ea = ka ? da : 0.0f, eb = kb ? db : 0.0f;
+      s1a += ea;
+      s1b += eb;
+      s2a += ea * ea;
+      s2b += eb * eb;
+      ca -= ka;  // a set lane is -1
+      cb -= kb;
+    }
+    for (; x < n; ++x) {
+      const float d = values[x] - centre;
+      if (d >= -half_range && d <= half_range) {
+        s1 += d;
+        s2 += d * d;
+        ++count;
+      }
     }
   }
+  s1 += SumLanes(s1a + s1b);
+  s2 += SumLanes(s2a + s2b);
+  const MaskBlock c = ca + cb;
+  count += ((c[0] + c[1]) + (c[2] + c[3])) + ((c[4] + c[5]) + (c[6] + c[7]));
   sums->sum += s1;
   sums->sum2 += s2;
   sums->count += count;
@@ -350,6 +357,7 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
   std::vector<float>& subset = mesh->scratch_;
   std::vector<float>& differences = mesh->scratch2_;
   std::vector<float>& values = mesh->scratch3_;
+  std::vector<const float*>& cell_rows = mesh->cell_rows_;
   const int grid = std::max(1, static_cast<int>(std::sqrt(double(kStartSubsetSize))));
   for (int j = 0; j < ny; ++j) {
     for (int i = 0; i < nx; ++i) {
@@ -364,16 +372,12 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
       }
       double start, start_scale, centre, spread;
       MedianAndScale(&subset, &start, &start_scale);
-      // The cell's bins in one contiguous buffer: each clipping pass is then
-      // one vectorized sweep over data in L1.
-      if (values.size() < static_cast<size_t>(cw) * ch) values.resize(static_cast<size_t>(cw) * ch);
-      for (int y = by0; y < by1; ++y) {
-        std::copy(bins[y] + bx0, bins[y] + bx1, values.data() + static_cast<size_t>(y - by0) * cw);
-      }
-      const int n_values = cw * ch;
+      // The clipping passes sweep the cell's rows of bins where they lie.
+      cell_rows.resize(ch);
+      for (int y = by0; y < by1; ++y) cell_rows[y - by0] = bins[y] + bx0;
       ClippedStats(start, start_scale, options.clip_iterations, clip, std_ratio,
                    [&](float c, float half, ClipSums* sums) {
-                     AccumulateClipped(values.data(), n_values, c, half, sums);
+                     AccumulateClipped(cell_rows.data(), ch, cw, c, half, sums);
                    },
                    &centre, &spread);
       // Noise from the differences of horizontally adjacent pixels on every
@@ -406,10 +410,13 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
           PixelDifferences(frame[y] + x0, x1 - x0, values.data() + at);
           at += x1 - x0 - 1;
         }
+        // One row of them: a cell's rows of 63 differences would leave a
+        // scalar tail each.
         const int n_values = static_cast<int>(needed);
+        const float* all = values.data();
         ClippedStats(d_start, d_scale, options.clip_iterations, clip, std_ratio,
                      [&](float c, float half, ClipSums* sums) {
-                       AccumulateClipped(values.data(), n_values, c, half, sums);
+                       AccumulateClipped(&all, 1, n_values, c, half, sums);
                      },
                      &d_mean, &d_sigma);
         sigma = d_sigma / std::numbers::sqrt2;

@@ -86,6 +86,7 @@ class BackgroundMesh {
   std::vector<float> scratch_;
   std::vector<float> scratch2_;
   std::vector<float> scratch3_;
+  std::vector<const float*> cell_rows_;
 };
 
 // Fills `mesh` for `frame` (reusing its buffers). Throws InputError if the
@@ -109,10 +110,12 @@ struct ClipSums {
   double count = 0.0;  // values within the range
 };
 
-// Adds to `sums` the offsets from `centre` of the n values within
-// centre +- half_range, and their squares (one pass of a clipping, over a
-// contiguous buffer: the mesh's cells, the detector's SNR calibration).
-void AccumulateClipped(const float* values, int n, float centre, float half_range, ClipSums* sums);
+// Adds to `sums` the offsets from `centre` of the values within
+// centre +- half_range, and their squares, over the first n values of each
+// of n_rows rows (one pass of a clipping over a cell: the mesh's, the
+// detector's SNR calibration).
+void AccumulateClipped(const float* const* rows, int n_rows, int n, float centre,
+                       float half_range, ClipSums* sums);
 
 // 1/sqrt(12) DN: the rms error of rounding to integer counts, the floor of
 // any noise estimate on integer data.

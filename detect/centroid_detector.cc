@@ -88,7 +88,7 @@ __attribute__((always_inline)) inline void RowFilterFixed(const float* __restric
   }
 }
 
-__attribute__((target_clones("avx2", "default"))) void PadRow(const std::uint16_t* in, int width,
+IRTRACK_DETECT_CLONES void PadRow(const std::uint16_t* in, int width,
                                                                 int pad, float* out) {
   for (int j = 0; j < pad; ++j) out[j] = static_cast<float>(in[0]);
   for (int x = 0; x < width; ++x) out[pad + x] = static_cast<float>(in[x]);
@@ -127,7 +127,7 @@ __attribute__((always_inline)) inline void ColumnFilterAny(const float* const* r
   }
 }
 
-__attribute__((target_clones("avx2", "default"))) void RowFilter(const float* in, int width,
+IRTRACK_DETECT_CLONES void RowFilter(const float* in, int width,
                                                                    const float* half, int radius,
                                                                    float* out) {
   switch (radius) {
@@ -141,7 +141,7 @@ __attribute__((target_clones("avx2", "default"))) void RowFilter(const float* in
   }
 }
 
-__attribute__((target_clones("avx2", "default"))) void ColumnFilter(const float* const* rows,
+IRTRACK_DETECT_CLONES void ColumnFilter(const float* const* rows,
                                                                       int width, const float* half,
                                                                       int radius, float* out) {
   switch (radius) {
@@ -165,7 +165,7 @@ __attribute__((target_clones("avx2", "default"))) void ColumnFilter(const float*
 // at distances (inner, outer]. Blocks of 8 columns are summed in registers
 // over all the offsets (a pass per offset through memory cost a store and
 // reload each).
-__attribute__((target_clones("avx2", "default"))) void BoxRowSums(const float* __restrict in, int x_lo,
+IRTRACK_DETECT_CLONES void BoxRowSums(const float* __restrict in, int x_lo,
                                                                     int x_hi, int inner, int outer,
                                                                     float* __restrict ring_sum,
                                                                     float* __restrict box_sum) {
@@ -192,26 +192,27 @@ __attribute__((target_clones("avx2", "default"))) void BoxRowSums(const float* _
 // columns stay in registers over all the rows: four independent chains of
 // additions, so none waits out the latency of the one before (one
 // accumulator per block through memory costs ~4x).
-__attribute__((target_clones("avx2", "default"))) void SumRows(const float* const* rows, int n,
+IRTRACK_DETECT_CLONES void SumRows(const float* const* rows, int n,
                                                                  float scale, int x_lo, int x_hi,
                                                                  float* __restrict out) {
   constexpr int kStep = 4 * kFloatBlock;
   int x = x_lo;
   for (; x + kStep <= x_hi; x += kStep) {
     const float* first = rows[0] + x;
-    FloatBlock a0 = LoadBlock(first), a1 = LoadBlock(first + 8), a2 = LoadBlock(first + 16),
-               a3 = LoadBlock(first + 24);
+    constexpr int b = kFloatBlock;
+    FloatBlock a0 = LoadBlock(first), a1 = LoadBlock(first + b), a2 = LoadBlock(first + 2 * b),
+               a3 = LoadBlock(first + 3 * b);
     for (int r = 1; r < n; ++r) {
       const float* row = rows[r] + x;
       a0 += LoadBlock(row);
-      a1 += LoadBlock(row + 8);
-      a2 += LoadBlock(row + 16);
-      a3 += LoadBlock(row + 24);
+      a1 += LoadBlock(row + b);
+      a2 += LoadBlock(row + 2 * b);
+      a3 += LoadBlock(row + 3 * b);
     }
     StoreBlock(out + x, a0 * scale);
-    StoreBlock(out + x + 8, a1 * scale);
-    StoreBlock(out + x + 16, a2 * scale);
-    StoreBlock(out + x + 24, a3 * scale);
+    StoreBlock(out + x + b, a1 * scale);
+    StoreBlock(out + x + 2 * b, a2 * scale);
+    StoreBlock(out + x + 3 * b, a3 * scale);
   }
   for (; x + kFloatBlock <= x_hi; x += kFloatBlock) {
     FloatBlock a = LoadBlock(rows[0] + x);
@@ -361,7 +362,7 @@ inline float Median3(float a, float b, float c) {
 }
 
 // out = min(values, centre + half, ceiling).
-__attribute__((target_clones("avx2", "default"))) void CapRow(const float* values,
+IRTRACK_DETECT_CLONES void CapRow(const float* values,
                                                                 const float* centre,
                                                                 const float* half,
                                                                 const float* ceiling, int n,
@@ -372,7 +373,7 @@ __attribute__((target_clones("avx2", "default"))) void CapRow(const float* value
 }
 
 // out[4 i + q] = nodes[i] + (q / 4) (nodes[i + 1] - nodes[i]) for i < intervals.
-__attribute__((target_clones("avx2", "default"))) void UpsampleStride4(
+IRTRACK_DETECT_CLONES void UpsampleStride4(
     const float* __restrict nodes, int intervals, float* __restrict out) {
   for (int i = 0; i < intervals; ++i) {
     const float a = nodes[i], d = nodes[i + 1] - nodes[i];
@@ -384,20 +385,20 @@ __attribute__((target_clones("avx2", "default"))) void UpsampleStride4(
 }
 
 // a -= k (cxx + cyy).
-__attribute__((target_clones("avx2", "default"))) void SubtractCurvature(
+IRTRACK_DETECT_CLONES void SubtractCurvature(
     const float* __restrict cxx, const float* __restrict cyy, int n, float k,
     float* __restrict a) {
   for (int x = 0; x < n; ++x) a[x] -= k * (cxx[x] + cyy[x]);
 }
 
-__attribute__((target_clones("avx2", "default"))) void LerpNodes(const float* a, const float* b,
+IRTRACK_DETECT_CLONES void LerpNodes(const float* a, const float* b,
                                                                    float f, int n, float* out) {
   const float g = 1.0f - f;
   for (int x = 0; x < n; ++x) out[x] = g * a[x] + f * b[x];
 }
 
 // The three sorted values of each column of three rows.
-__attribute__((target_clones("avx2", "default"))) void SortColumns3(
+IRTRACK_DETECT_CLONES void SortColumns3(
     const float* __restrict r0, const float* __restrict r1, const float* __restrict r2, int n,
     float* __restrict lo, float* __restrict mid, float* __restrict hi) {
   for (int x = 0; x < n; ++x) {
@@ -414,7 +415,7 @@ __attribute__((target_clones("avx2", "default"))) void SortColumns3(
 // values around x, from the sorted columns (exact median of 9: the median
 // of max(lows), median(mids), min(highs)). Columns 0 and n - 1 are done by
 // the caller.
-__attribute__((target_clones("avx2", "default"))) void ClipToMedian9(
+IRTRACK_DETECT_CLONES void ClipToMedian9(
     const float* row, const float* lo, const float* mid, const float* hi, const float* half,
     int n, float* out) {
   for (int x = 1; x < n - 1; ++x) {
@@ -426,7 +427,7 @@ __attribute__((target_clones("avx2", "default"))) void ClipToMedian9(
 }
 
 
-__attribute__((target_clones("avx2", "default"))) void AddRow(const float* row, int n,
+IRTRACK_DETECT_CLONES void AddRow(const float* row, int n,
                                                                 float* acc) {
   for (int x = 0; x < n; ++x) acc[x] += row[x];
 }
@@ -485,18 +486,14 @@ void ClipBins(const cv::Mat1f& bins, const BackgroundMesh& mesh, double clip_sig
     float* out = cs.clipped[by];
     if (bw >= 3) ClipToMedian9(r1, lo, mid, hi, half, bw, out);
     // The first and last columns: the median of their 2 x 3 neighbourhood's
-    // 3 x 3 with the edge column repeated.
+    // 3 x 3 with the edge column repeated (the same identity on the sorted
+    // columns, exact for any nine values).
     for (const int x : {0, bw - 1}) {
-      float v[9];
-      int n = 0;
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int q = std::clamp(x + dx, 0, bw - 1);
-        v[n++] = r0[q];
-        v[n++] = r1[q];
-        v[n++] = r2[q];
-      }
-      std::nth_element(v, v + 4, v + 9);
-      out[x] = std::clamp(r1[x], v[4] - half[x], v[4] + half[x]);
+      const int l = std::max(0, x - 1), r = std::min(bw - 1, x + 1);
+      const float a = std::max({lo[l], lo[x], lo[r]});
+      const float c = std::min({hi[l], hi[x], hi[r]});
+      const float m = Median3(a, Median3(mid[l], mid[x], mid[r]), c);
+      out[x] = std::clamp(r1[x], m - half[x], m + half[x]);
     }
   }
 }
@@ -645,7 +642,7 @@ void InterpolationWeights(int count, double x0, double step, int width, std::vec
   }
 }
 
-__attribute__((target_clones("avx2", "default"))) void InterpolateWithWeights(
+IRTRACK_DETECT_CLONES void InterpolateWithWeights(
     const float* values, const int* index, const float* weight, int width, float* row,
     int count) {
   if (count < 2) {
@@ -659,7 +656,7 @@ __attribute__((target_clones("avx2", "default"))) void InterpolateWithWeights(
   }
 }
 
-__attribute__((target_clones("avx2", "default"))) void LerpRows(const float* a, const float* b,
+IRTRACK_DETECT_CLONES void LerpRows(const float* a, const float* b,
                                                                   float f, int width,
                                                                   float* out) {
   const float g = 1.0f - f;
@@ -669,7 +666,7 @@ __attribute__((target_clones("avx2", "default"))) void LerpRows(const float* a, 
 
 
 // mask = snr > threshold * calibration; returns whether any is set.
-__attribute__((target_clones("avx2", "default"))) bool ThresholdSnr(const float* snr,
+IRTRACK_DETECT_CLONES bool ThresholdSnr(const float* snr,
                                                                       const float* calibration,
                                                                       int width, float threshold,
                                                                       unsigned char* mask) {
@@ -733,7 +730,7 @@ void InterpolateRow(const BackgroundMesh& mesh, const std::vector<float>& values
 // (x = 2k + 0.5) to every pixel of a row, constant beyond the first and
 // last centres: the weights are 3/4 and 1/4 in turn, so no gather is
 // needed. Equal to InterpolateWithWeights for bin 2.
-__attribute__((target_clones("avx2", "default"))) void UpsampleBins2(
+IRTRACK_DETECT_CLONES void UpsampleBins2(
     const float* __restrict values, int count, int width, float* __restrict row) {
   if (count < 2) {
     for (int x = 0; x < width; ++x) row[x] = values[0];
@@ -758,7 +755,7 @@ __attribute__((target_clones("avx2", "default"))) void UpsampleBins2(
 }
 
 // row[x] = numerator / row[x].
-__attribute__((target_clones("avx2", "default"))) void ReciprocalRow(float* row, int n,
+IRTRACK_DETECT_CLONES void ReciprocalRow(float* row, int n,
                                                                        float numerator) {
   for (int x = 0; x < n; ++x) row[x] = numerator / row[x];
 }
@@ -772,7 +769,7 @@ __attribute__((target_clones("avx2", "default"))) void ReciprocalRow(float* row,
 // inverse noise is linear in y instead of the noise, which differs by
 // f (1 - f) (dn / n)^2 between node rows: ~1e-4 for a 2 % step of the mesh.
 // Returns the row's largest SNR (a row below the threshold cannot hold a hit).
-__attribute__((target_clones("avx2", "default"))) float SnrRow(
+IRTRACK_DETECT_CLONES float SnrRow(
     const float* filtered, const float* b0, const float* b1, float fb, const float* q0,
     const float* q1, float fq, const float* inverse_inflation, int width, float scale,
     float* snr) {
@@ -1023,21 +1020,20 @@ void CentroidDetector::CalibrateSnr() {
   const std::vector<int>& ey = mesh_.edge_y_px();
   const double clip = options_.background.clip_sigma;
   const double ratio = TruncatedGaussianStdRatio(clip);
-  std::vector<float>& values = calibration_values_;
+  std::vector<const float*>& cell_rows = calibration_rows_;
   for (int j = 0; j < ny; ++j) {
     for (int i = 0; i < nx; ++i) {
-      // The cell's sampled SNR values in one buffer, then clipped passes.
-      values.clear();
-      for (int y = ey[j] + step / 2; y < ey[j + 1]; y += step) {
-        values.insert(values.end(), snr_rows_[y] + ex[i], snr_rows_[y] + ex[i + 1]);
-      }
-      const int n_values = static_cast<int>(values.size());
+      // The cell's sampled SNR rows, read where they lie, in clipped passes.
+      cell_rows.clear();
+      for (int y = ey[j] + step / 2; y < ey[j + 1]; y += step) cell_rows.push_back(snr_rows_[y] + ex[i]);
+      const int n_rows = static_cast<int>(cell_rows.size());
       // Start at the model's unit spread, then clip (sources fall out).
       double scale = 1.0, mean = 0.0;
       for (int pass = 0; pass <= options_.background.clip_iterations; ++pass) {
         ClipSums sums;
         const float centre = static_cast<float>(mean);
-        AccumulateClipped(values.data(), n_values, centre, static_cast<float>(clip * scale), &sums);
+        AccumulateClipped(cell_rows.data(), n_rows, ex[i + 1] - ex[i], centre,
+                          static_cast<float>(clip * scale), &sums);
         if (sums.count < 2.0) break;
         const double offset = sums.sum / sums.count;
         mean = centre + offset;

@@ -236,7 +236,8 @@ class CentroidDetector {
   std::vector<float> column_out_, padded_row_;
   std::vector<float> calibration_row_;
   std::vector<float> calibration_;  // per mesh cell, >= 1
-  std::vector<float> calibration_values_, interior_inverse_inflation_;
+  std::vector<float> interior_inverse_inflation_;
+  std::vector<const float*> calibration_rows_;  // a cell's sampled SNR rows (CalibrateSnr)
   std::vector<const float*> rows_;
   std::unique_ptr<CurvatureScratch> curvature_;
   std::vector<float> inflation_row_, bin_rows_, inverse_noise_rows_, bin_scratch_;

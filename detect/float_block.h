@@ -8,6 +8,10 @@
 
 #include <cstring>
 
+#ifndef IRTRACK_DETECT_CLONES
+#define IRTRACK_DETECT_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
+#endif
+
 namespace irtrack::detect {
 
 typedef float FloatBlock __attribute__((vector_size(32)));
