@@ -253,20 +253,28 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
   // as many rows as fit along y (fewer near the top and bottom).
   const int x_lo = outer, x_hi = bw - outer;
   if (x_hi > x_lo) {
-    // Per bin row: the sum over the ring's columns (rows [0, bh)) and over
-    // the whole box's (rows [bh, 2 bh)). The annulus of a bin is then the
+    // Per bin row: the sum over the ring's columns (ring row slot) and over
+    // the whole box's (slot + slots). The annulus of a bin is then the
     // ring columns of the rows within the inner half-width and the whole
-    // box of the rows beyond it: 2 hy + 1 rows, all added.
-    row_sums->create(2 * bh, bw);
-    for (int by = 0; by < bh; ++by) {
-      BoxRowSums(means[by], x_lo, x_hi, inner, outer, (*row_sums)[by], (*row_sums)[bh + by]);
-    }
+    // box of the rows beyond it: 2 hy + 1 rows, all added. The row sums
+    // live in a ring of 2 outer + 1 slots, computed just before the first
+    // output row that needs them (they stay in cache; a frame of them
+    // would not).
+    const int slots = 2 * outer + 1;
+    row_sums->create(2 * slots, bw);
+    int summed_through = -1;
     std::vector<const float*> rows(2 * static_cast<size_t>(outer) + 1);
     for (int by = 0; by < bh; ++by) {
+      for (; summed_through < std::min(bh - 1, by + outer); ) {
+        ++summed_through;
+        const int slot = summed_through % slots;
+        BoxRowSums(means[summed_through], x_lo, x_hi, inner, outer, (*row_sums)[slot],
+                   (*row_sums)[slots + slot]);
+      }
       const int hy = std::min({outer, by, bh - 1 - by});
       const int iy = std::min(inner, hy);
       for (int dy = -hy; dy <= hy; ++dy) {
-        rows[dy + hy] = (*row_sums)[(std::abs(dy) <= iy ? 0 : bh) + by + dy];
+        rows[dy + hy] = (*row_sums)[(std::abs(dy) <= iy ? 0 : slots) + (by + dy) % slots];
       }
       const double n = double(2 * outer + 1) * (2 * hy + 1) - double(2 * inner + 1) * (2 * iy + 1);
       SumRows(rows.data(), 2 * hy + 1, static_cast<float>(1.0 / n), x_lo, x_hi, (*annulus)[by]);
