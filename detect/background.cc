@@ -3,12 +3,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 
 #include "core/config_reader.h"
 #include "core/error.h"
 #include "detect/float_block.h"
+
+#if IRTRACK_DETECT_INTRINSICS
+#include <immintrin.h>
+#endif
 
 namespace irtrack::detect {
 
@@ -48,8 +53,9 @@ std::vector<int> CellEdges(int size_px, int cell_px) {
 // window) the rank of each candidate is counted against all values in a
 // branch-free loop the compiler vectorizes: a few hundred vector compares
 // instead of the ~150 mispredicted branches of a selection, about 3x faster.
-IRTRACK_DETECT_CLONES float SelectKth(float* values, int n, int k) {
-  constexpr int kMaxRankCount = 64;
+constexpr int kMaxRankCount = 64;
+
+IRTRACK_DETECT_CLONES float SelectKthByRank(float* values, int n, int k) {
   if (n > kMaxRankCount) {
     std::nth_element(values, values + k, values + n);
     return values[k];
@@ -66,6 +72,47 @@ IRTRACK_DETECT_CLONES float SelectKth(float* values, int n, int k) {
   // Unreachable for values without NaN (the frames are integer counts).
   std::nth_element(values, values + k, values + n);
   return values[k];
+}
+
+#if IRTRACK_DETECT_INTRINSICS
+// The same with AVX-512: the (up to 64) values stay in four registers, a
+// candidate's rank is four compares and population counts of the masks.
+__attribute__((target("arch=x86-64-v4"))) float SelectKthAvx512(float* values, int n, int k) {
+  if (n > kMaxRankCount) return SelectKthByRank(values, n, k);
+  // Lanes beyond n hold +inf (masked loads), never below or equal to a
+  // candidate; their masks are cleared for the <= count.
+  const __m512 inf = _mm512_set1_ps(std::numeric_limits<float>::infinity());
+  __m512 v[4];
+  __mmask16 valid[4];
+  for (int b = 0; b < 4; ++b) {
+    const int left = std::clamp(n - 16 * b, 0, 16);
+    valid[b] = static_cast<__mmask16>((1u << left) - 1u);
+    v[b] = _mm512_mask_loadu_ps(inf, valid[b], values + 16 * b);
+  }
+  for (int i = 0; i < n; ++i) {
+    const __m512 x = _mm512_set1_ps(values[i]);
+    int less = 0, less_equal = 0;
+    for (int b = 0; b < 4; ++b) {
+      less += __builtin_popcount(static_cast<unsigned>(_mm512_cmp_ps_mask(v[b], x, _CMP_LT_OQ)));
+      less_equal += __builtin_popcount(
+          static_cast<unsigned>(_mm512_mask_cmp_ps_mask(valid[b], v[b], x, _CMP_LE_OQ)));
+    }
+    if (less <= k && k < less_equal) return values[i];
+  }
+  std::nth_element(values, values + k, values + n);
+  return values[k];
+}
+#endif
+
+using SelectKthFn = float (*)(float*, int, int);
+
+float SelectKth(float* values, int n, int k) {
+#if IRTRACK_DETECT_INTRINSICS
+  static const SelectKthFn fn = UseAvx512Kernels() ? SelectKthAvx512 : SelectKthByRank;
+#else
+  static const SelectKthFn fn = SelectKthByRank;
+#endif
+  return fn(values, n, k);
 }
 
 // Median filter of a small grid, edge cells use the available neighbours.
@@ -166,6 +213,8 @@ void MedianAndScale(std::vector<float>* values, double* median, double* scale) {
 
 }  // namespace
 
+namespace {
+
 // Two blocks of 8 values per step, each sum kept in two registers, so the
 // additions of a step do not wait for those of the step before; the sums
 // run on over all the rows (a cell's rows are read where they lie, not
@@ -173,7 +222,7 @@ void MedianAndScale(std::vector<float>* values, double* median, double* scale) {
 // below a few thousand DN) lose nothing that matters; the count is exact.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"  // the blocks never cross a call (float_block.h)
-IRTRACK_DETECT_CLONES void AccumulateClipped(const float* const* rows, int n_rows, int n,
+IRTRACK_DETECT_CLONES void AccumulateClippedBlocks(const float* const* rows, int n_rows, int n,
                                              float centre, float half_range, ClipSums* sums) {
   FloatBlock s1a = {}, s1b = {}, s2a = {}, s2b = {};
   MaskBlock ca = {}, cb = {};
@@ -213,6 +262,84 @@ IRTRACK_DETECT_CLONES void AccumulateClipped(const float* const* rows, int n_row
   sums->count += count;
 }
 #pragma GCC diagnostic pop
+
+#if IRTRACK_DETECT_INTRINSICS
+// The same with AVX-512: the range test is a lane mask that drives masked
+// additions and a population count, 7 instructions per 16 values against
+// the blocks' 18 per 16 (GCC 12 turns 16-lane vector extensions into
+// scalar code).
+__attribute__((target("arch=x86-64-v4"))) void AccumulateClippedAvx512(
+    const float* const* rows, int n_rows, int n, float centre, float half_range, ClipSums* sums) {
+  const __m512 c = _mm512_set1_ps(centre);
+  const __m512 hi = _mm512_set1_ps(half_range);
+  const __m512 lo = _mm512_set1_ps(-half_range);
+  __m512 s1a = _mm512_setzero_ps(), s1b = _mm512_setzero_ps();
+  __m512 s2a = _mm512_setzero_ps(), s2b = _mm512_setzero_ps();
+  long long count = 0;
+  float s1 = 0.0f, s2 = 0.0f;
+  for (int r = 0; r < n_rows; ++r) {
+    const float* values = rows[r];
+    int x = 0;
+    for (; x + 32 <= n; x += 32) {
+      const __m512 da = _mm512_sub_ps(_mm512_loadu_ps(values + x), c);
+      const __m512 db = _mm512_sub_ps(_mm512_loadu_ps(values + x + 16), c);
+      const __mmask16 ka = _mm512_mask_cmp_ps_mask(_mm512_cmp_ps_mask(da, lo, _CMP_GE_OQ), da, hi, _CMP_LE_OQ);
+      const __mmask16 kb = _mm512_mask_cmp_ps_mask(_mm512_cmp_ps_mask(db, lo, _CMP_GE_OQ), db, hi, _CMP_LE_OQ);
+      s1a = _mm512_mask_add_ps(s1a, ka, s1a, da);
+      s1b = _mm512_mask_add_ps(s1b, kb, s1b, db);
+      s2a = _mm512_mask3_fmadd_ps(da, da, s2a, ka);
+      s2b = _mm512_mask3_fmadd_ps(db, db, s2b, kb);
+      count += __builtin_popcount(static_cast<unsigned>(ka)) + __builtin_popcount(static_cast<unsigned>(kb));
+    }
+    for (; x + 16 <= n; x += 16) {
+      const __m512 da = _mm512_sub_ps(_mm512_loadu_ps(values + x), c);
+      const __mmask16 ka = _mm512_mask_cmp_ps_mask(_mm512_cmp_ps_mask(da, lo, _CMP_GE_OQ), da, hi, _CMP_LE_OQ);
+      s1a = _mm512_mask_add_ps(s1a, ka, s1a, da);
+      s2a = _mm512_mask3_fmadd_ps(da, da, s2a, ka);
+      count += __builtin_popcount(static_cast<unsigned>(ka));
+    }
+    for (; x < n; ++x) {
+      const float d = values[x] - centre;
+      if (d >= -half_range && d <= half_range) {
+        s1 += d;
+        s2 += d * d;
+        ++count;
+      }
+    }
+  }
+  // The lanes summed by hand: GCC 12's _mm512_reduce_add_ps trips
+  // -Wuninitialized inside its own header.
+  alignas(64) float l1[16], l2[16];
+  _mm512_store_ps(l1, _mm512_add_ps(s1a, s1b));
+  _mm512_store_ps(l2, _mm512_add_ps(s2a, s2b));
+  for (int w = 8; w > 0; w /= 2) {
+    for (int i = 0; i < w; ++i) {
+      l1[i] += l1[i + w];
+      l2[i] += l2[i + w];
+    }
+  }
+  sums->sum += s1 + l1[0];
+  sums->sum2 += s2 + l2[0];
+  sums->count += static_cast<double>(count);
+}
+#endif
+
+using AccumulateClippedFn = void (*)(const float* const*, int, int, float, float, ClipSums*);
+
+AccumulateClippedFn SelectAccumulateClipped() {
+#if IRTRACK_DETECT_INTRINSICS
+  if (UseAvx512Kernels()) return AccumulateClippedAvx512;
+#endif
+  return AccumulateClippedBlocks;
+}
+
+}  // namespace
+
+void AccumulateClipped(const float* const* rows, int n_rows, int n, float centre,
+                       float half_range, ClipSums* sums) {
+  static const AccumulateClippedFn fn = SelectAccumulateClipped();
+  fn(rows, n_rows, n, centre, half_range, sums);
+}
 
 double TruncatedGaussianStdRatio(double k) {
   const double phi = std::exp(-0.5 * k * k) / std::sqrt(2.0 * std::numbers::pi);

@@ -11,6 +11,13 @@ irtrack_add_test(NAME detect/psf_fit_test SRCS psf_fit_test.cc DEPS irtrack_dete
 irtrack_add_test(NAME detect/cramer_rao_test SRCS cramer_rao_test.cc DEPS irtrack_detect)
 irtrack_add_test(NAME detect/background_test
   SRCS background_test.cc DEPS irtrack_detect irtrack_detect_testing)
+# The same tests on the portable kernels (detect/float_block.h), what a
+# machine without AVX-512 runs.
+foreach(name background_test centroid_detector_test)
+  add_test(NAME detect/${name}_portable COMMAND detect_${name})
+  set_tests_properties(detect/${name}_portable PROPERTIES LABELS unit
+    ENVIRONMENT "IRTRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR};IRTRACK_NO_AVX512=1")
+endforeach()
 irtrack_add_test(NAME detect/tracker_test SRCS tracker_test.cc DEPS irtrack_detect)
 irtrack_add_test(NAME detect/burnout_test SRCS burnout_test.cc DEPS irtrack_detect)
 irtrack_add_test(NAME detect/frame_io_test SRCS frame_io_test.cc DEPS irtrack_detect)

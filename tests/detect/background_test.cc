@@ -20,6 +20,39 @@ TEST(TruncatedGaussianStdRatio, ReferenceValue) {
   EXPECT_NEAR(TruncatedGaussianStdRatio(3.0), 0.9865784, 1e-6);
 }
 
+// One clipping pass over rows with vector bodies and scalar tails, against
+// double sums: the AVX-512 kernel or (IRTRACK_NO_AVX512, the *_portable
+// test run) the portable one.
+TEST(AccumulateClipped, MatchesDoubleSumsOverRowsWithTails) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<float> value(1000.0f, 20.0f);
+  for (const int n : {1, 15, 16, 17, 37, 64, 100}) {
+    std::vector<std::vector<float>> data(5, std::vector<float>(static_cast<size_t>(n)));
+    std::vector<const float*> rows;
+    for (auto& row : data) {
+      for (float& v : row) v = value(rng);
+      rows.push_back(row.data());
+    }
+    const float centre = 1003.0f, half = 30.0f;
+    double sum = 0.0, sum2 = 0.0, count = 0.0;
+    for (const auto& row : data) {
+      for (const float v : row) {
+        const double d = static_cast<double>(v - centre);
+        if (d >= -half && d <= half) {
+          sum += d;
+          sum2 += d * d;
+          ++count;
+        }
+      }
+    }
+    ClipSums sums;
+    AccumulateClipped(rows.data(), static_cast<int>(rows.size()), n, centre, half, &sums);
+    EXPECT_EQ(sums.count, count) << n;
+    EXPECT_NEAR(sums.sum, sum, 1e-5 * sum2 + 1e-3) << n;
+    EXPECT_NEAR(sums.sum2, sum2, 1e-5 * sum2) << n;
+  }
+}
+
 TEST(EstimateBackground, FlatFieldLevelAndNoise) {
   std::mt19937_64 rng(1);
   testing::SyntheticFrameSpec spec;
