@@ -12,12 +12,20 @@
 //                        burn-out), 3 frames cycled through the whole flight;
 //                        8 different frames per case, cycled;
 //   BM_BackgroundMesh    the noise/background mesh alone.
+// Times depend on the core's clock: the context line core_clock_ghz is
+// measured (a chain of dependent additions, one cycle each), and the
+// reference cases also print mcycles, the detector's time per frame in
+// millions of cycles at that clock, to compare machines.
 // The comparison with SEP on the same reference frames is
 // bench/compare_sep_sextractor.py --dataset.
 #include <benchmark/benchmark.h>
 #include <opencv2/core.hpp>
 
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <random>
+#include <string>
 
 #include "detect/background.h"
 #include "detect/centroid_detector.h"
@@ -32,6 +40,34 @@
 
 namespace irtrack::detect {
 namespace {
+
+// The core's clock [GHz] from a chain of dependent integer additions, one
+// cycle each on any x86-64 core (best of three ~0.1 s runs); 0 where the
+// chain is not written (other architectures, compilers).
+double EstimateCoreGhz() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  constexpr long kAdds = 200000000;
+  double best_s = 1e30;
+  for (int run = 0; run < 3; ++run) {
+    unsigned long x = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (long i = 0; i < kAdds; i += 4) {
+      asm volatile("add $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\tadd $1, %0" : "+r"(x));
+    }
+    best_s = std::min(best_s,
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    benchmark::DoNotOptimize(x);
+  }
+  return static_cast<double>(kAdds) / best_s * 1e-9;
+#else
+  return 0.0;
+#endif
+}
+
+double CoreGhz() {
+  static const double ghz = EstimateCoreGhz();
+  return ghz;
+}
 
 testing::SyntheticFrameSpec RealisticSpec(double sigma_px) {
   testing::SyntheticFrameSpec spec;
@@ -157,6 +193,8 @@ void BM_DetectReference(benchmark::State& state) {
   state.counters["filter.calibration_ms"] = sum.calibration_ms * per;
   state.counters["peaks_ms"] = sum.peaks_ms * per;
   state.counters["measure_ms"] = sum.measure_ms * per;
+  const double stages_ms = sum.background_ms + sum.filter_ms + sum.peaks_ms + sum.measure_ms;
+  if (CoreGhz() > 0.0) state.counters["mcycles"] = stages_ms * per * CoreGhz();
 }
 BENCHMARK(BM_DetectReference)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 #endif
@@ -176,4 +214,13 @@ BENCHMARK(BM_BackgroundMesh)->Unit(benchmark::kMillisecond);
 }  // namespace
 }  // namespace irtrack::detect
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  char ghz[32];
+  std::snprintf(ghz, sizeof ghz, "%.2f", irtrack::detect::CoreGhz());
+  benchmark::AddCustomContext("core_clock_ghz", ghz);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
