@@ -383,6 +383,47 @@ TEST(CentroidDetector, TargetBesideAHotPixelIsStillMeasured) {
   EXPECT_LT(worst_px, 0.3);
 }
 
+// Issue 4: a compact candidate whose PSF fit fails (here: out of
+// iterations) is reported at its windowed centroid, flagged kFlagFitFailed,
+// with the linear flux at that centroid, the matched filter's SNR and the
+// conservative variance 8 pi (sigma^2 + 1/12) / snr^2 per axis; never as an
+// extended footprint (which would also count the clutter around it).
+TEST(CentroidDetector, FailedFitFallsBackToTheWindowedCentroid) {
+  SyntheticFrameSpec spec;
+  spec.psf_sigma_px = 1.0;
+  const Eigen::Vector2d target(30.3, 31.6);
+  const double flux = FluxForSnr(spec, 30.0);
+  spec.sources = {{target.x(), target.y(), flux}};
+  DetectOptions options;
+  options.fit.max_iterations = 1;
+  options.fit.reweight_passes = 1;
+  std::mt19937_64 rng(29);
+  int fallbacks = 0;
+  for (int k = 0; k < 10; ++k) {
+    const auto dets = DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), options);
+    ASSERT_EQ(dets.size(), 1u);
+    const Detection& d = dets[0];
+    EXPECT_EQ(d.flags & kFlagExtended, 0u);
+    if (!(d.flags & kFlagFitFailed)) continue;
+    ++fallbacks;
+    EXPECT_LT((d.pixel - target).norm(), 0.3);
+    EXPECT_NEAR(d.flux_e / flux, 1.0, 0.12);
+    EXPECT_GT(d.snr, 15.0);
+    const double variance = 8.0 * M_PI * (1.0 + 1.0 / 12.0) / (d.snr * d.snr);
+    EXPECT_NEAR(d.pixel_covariance(0, 0), variance, 1e-12);
+    EXPECT_NEAR(d.pixel_covariance(1, 1), variance, 1e-12);
+    EXPECT_EQ(d.pixel_covariance(0, 1), 0.0);
+  }
+  EXPECT_GE(fallbacks, 5);
+  // With its iterations the same candidates are fitted.
+  std::mt19937_64 again(29);
+  for (int k = 0; k < 10; ++k) {
+    const auto dets = DetectCentroids(RenderSyntheticFrame(spec, again), InfoFor(spec), {});
+    ASSERT_EQ(dets.size(), 1u);
+    EXPECT_EQ(dets[0].flags & kFlagFitFailed, 0u);
+  }
+}
+
 TEST(CentroidDetector, WorksWithoutAGain) {
   std::mt19937_64 rng(13);
   SyntheticFrameSpec spec;
