@@ -12,10 +12,13 @@
 //                        burn-out), 3 frames cycled through the whole flight;
 //                        8 different frames per case, cycled;
 //   BM_BackgroundMesh    the noise/background mesh alone.
-// Times depend on the core's clock: the context line core_clock_ghz is
-// measured (a chain of dependent additions, one cycle each), and the
-// reference cases also print mcycles, the detector's time per frame in
-// millions of cycles at that clock, to compare machines.
+// Times depend on the core's clock: the reference cases also print
+// core_ghz, measured right after their timed loop on the same thread (a
+// chain of dependent integer additions, one cycle each), and mcycles, the
+// detector's time per frame in millions of cycles at that clock, to compare
+// machines. On CPUs that lower their clock for AVX-512 code the scalar
+// chain runs faster than the detector's loops did, so mcycles is an upper
+// bound there.
 // The comparison with SEP on the same reference frames is
 // bench/compare_sep_sextractor.py --dataset.
 #include <benchmark/benchmark.h>
@@ -23,9 +26,7 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <random>
-#include <string>
 
 #include "detect/background.h"
 #include "detect/centroid_detector.h"
@@ -42,11 +43,11 @@ namespace irtrack::detect {
 namespace {
 
 // The core's clock [GHz] from a chain of dependent integer additions, one
-// cycle each on any x86-64 core (best of three ~0.1 s runs); 0 where the
-// chain is not written (other architectures, compilers).
+// cycle each on any x86-64 core (best of three runs of 5e7 additions);
+// 0 where the chain is not written (other architectures, compilers).
 double EstimateCoreGhz() {
 #if defined(__x86_64__) && defined(__GNUC__)
-  constexpr long kAdds = 200000000;
+  constexpr long kAdds = 50000000;
   double best_s = 1e30;
   for (int run = 0; run < 3; ++run) {
     unsigned long x = 0;
@@ -62,11 +63,6 @@ double EstimateCoreGhz() {
 #else
   return 0.0;
 #endif
-}
-
-double CoreGhz() {
-  static const double ghz = EstimateCoreGhz();
-  return ghz;
 }
 
 testing::SyntheticFrameSpec RealisticSpec(double sigma_px) {
@@ -194,7 +190,11 @@ void BM_DetectReference(benchmark::State& state) {
   state.counters["peaks_ms"] = sum.peaks_ms * per;
   state.counters["measure_ms"] = sum.measure_ms * per;
   const double stages_ms = sum.background_ms + sum.filter_ms + sum.peaks_ms + sum.measure_ms;
-  if (CoreGhz() > 0.0) state.counters["mcycles"] = stages_ms * per * CoreGhz();
+  const double ghz = EstimateCoreGhz();
+  if (ghz > 0.0) {
+    state.counters["core_ghz"] = ghz;
+    state.counters["mcycles"] = stages_ms * per * ghz;
+  }
 }
 BENCHMARK(BM_DetectReference)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 #endif
@@ -214,13 +214,4 @@ BENCHMARK(BM_BackgroundMesh)->Unit(benchmark::kMillisecond);
 }  // namespace
 }  // namespace irtrack::detect
 
-int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  char ghz[32];
-  std::snprintf(ghz, sizeof ghz, "%.2f", irtrack::detect::CoreGhz());
-  benchmark::AddCustomContext("core_clock_ghz", ghz);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+BENCHMARK_MAIN();

@@ -18,5 +18,12 @@ irtrack_add_library(NAME irtrack_detect
   DEPS irtrack_core opencv_core opencv_imgproc opencv_imgcodecs Ceres::ceres Eigen3::Eigen
        PkgConfig::CFITSIO Threads::Threads)
 # The hot loops carry "#pragma omp simd reduction" so float sums vectorize;
-# this enables only that pragma (no OpenMP runtime).
-target_compile_options(irtrack_detect PRIVATE -fopenmp-simd -mprefer-vector-width=512)
+# this enables only that pragma (no OpenMP runtime). On x86-64 the
+# x86-64-v4 clones (core/vector_clones.h) use 512-bit vectors, which GCC's
+# generic tuning would otherwise split in two.
+set(IRTRACK_DETECT_OPTIONS -fopenmp-simd)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND IRTRACK_DETECT_OPTIONS -mprefer-vector-width=512)
+endif()
+set(IRTRACK_DETECT_OPTIONS ${IRTRACK_DETECT_OPTIONS} PARENT_SCOPE)
+target_compile_options(irtrack_detect PRIVATE ${IRTRACK_DETECT_OPTIONS})

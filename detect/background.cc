@@ -11,7 +11,7 @@
 #include "core/error.h"
 #include "detect/float_block.h"
 
-#if IRTRACK_DETECT_INTRINSICS
+#if IRTRACK_X86_INTRINSICS
 #include <immintrin.h>
 #endif
 
@@ -48,18 +48,21 @@ std::vector<int> CellEdges(int size_px, int cell_px) {
   return edges;
 }
 
-// The k-th smallest of n values (the value std::nth_element puts at k).
-// For the small buffers of the mesh (49 values per cell, 9 per filter
-// window) the rank of each candidate is counted against all values in a
-// branch-free loop the compiler vectorizes: a few hundred vector compares
-// instead of the ~150 mispredicted branches of a selection, about 3x faster.
+// The k-th smallest of n values, by rank counting for the small buffers of
+// the mesh (49 values per cell, 9 per filter window): the rank of each
+// candidate is counted against all values in a branch-free loop, a few
+// hundred vector compares instead of the ~150 mispredicted branches of a
+// selection, about 3x faster. Beyond kMaxRankCount values, and for values
+// with NaN (no candidate has the rank), std::nth_element.
 constexpr int kMaxRankCount = 64;
 
-IRTRACK_DETECT_CLONES float SelectKthByRank(float* values, int n, int k) {
-  if (n > kMaxRankCount) {
-    std::nth_element(values, values + k, values + n);
-    return values[k];
-  }
+float SelectKthBySort(float* values, int n, int k) {
+  std::nth_element(values, values + k, values + n);
+  return values[k];
+}
+
+IRTRACK_VECTOR_CLONES float SelectKthByRank(float* values, int n, int k) {
+  if (n > kMaxRankCount) return SelectKthBySort(values, n, k);
   for (int i = 0; i < n; ++i) {
     const float x = values[i];
     int less = 0, less_equal = 0;
@@ -69,25 +72,23 @@ IRTRACK_DETECT_CLONES float SelectKthByRank(float* values, int n, int k) {
     }
     if (less <= k && k < less_equal) return x;
   }
-  // Unreachable for values without NaN (the frames are integer counts).
-  std::nth_element(values, values + k, values + n);
-  return values[k];
+  return SelectKthBySort(values, n, k);
 }
 
-#if IRTRACK_DETECT_INTRINSICS
+#if IRTRACK_X86_INTRINSICS
 // The same with AVX-512: the (up to 64) values stay in four registers, a
 // candidate's rank is four compares and population counts of the masks.
+// Lanes beyond n hold +inf: never below a candidate, so the < count needs
+// no mask, but equal to a +inf candidate, so the <= count is masked.
 __attribute__((target("arch=x86-64-v4"))) float SelectKthAvx512(float* values, int n, int k) {
-  if (n > kMaxRankCount) return SelectKthByRank(values, n, k);
-  // Lanes beyond n hold +inf (masked loads), never below or equal to a
-  // candidate; their masks are cleared for the <= count.
+  if (n > kMaxRankCount) return SelectKthBySort(values, n, k);
   const __m512 inf = _mm512_set1_ps(std::numeric_limits<float>::infinity());
   __m512 v[4];
   __mmask16 valid[4];
   for (int b = 0; b < 4; ++b) {
     const int left = std::clamp(n - 16 * b, 0, 16);
     valid[b] = static_cast<__mmask16>((1u << left) - 1u);
-    v[b] = _mm512_mask_loadu_ps(inf, valid[b], values + 16 * b);
+    v[b] = left > 0 ? _mm512_mask_loadu_ps(inf, valid[b], values + 16 * b) : inf;
   }
   for (int i = 0; i < n; ++i) {
     const __m512 x = _mm512_set1_ps(values[i]);
@@ -99,23 +100,22 @@ __attribute__((target("arch=x86-64-v4"))) float SelectKthAvx512(float* values, i
     }
     if (less <= k && k < less_equal) return values[i];
   }
-  std::nth_element(values, values + k, values + n);
-  return values[k];
+  return SelectKthBySort(values, n, k);
 }
 #endif
 
-using SelectKthFn = float (*)(float*, int, int);
+}  // namespace
 
 float SelectKth(float* values, int n, int k) {
-#if IRTRACK_DETECT_INTRINSICS
-  static const SelectKthFn fn = UseAvx512Kernels() ? SelectKthAvx512 : SelectKthByRank;
+  using Fn = float (*)(float*, int, int);
+#if IRTRACK_X86_INTRINSICS
+  static const Fn fn = CpuHasX86_64V4() ? SelectKthAvx512 : SelectKthByRank;
 #else
-  static const SelectKthFn fn = SelectKthByRank;
+  static const Fn fn = SelectKthByRank;
 #endif
   return fn(values, n, k);
 }
 
-// Median filter of a small grid, edge cells use the available neighbours.
 void MedianFilterGrid(std::vector<float>* values, int nx, int ny, int width,
                       std::vector<float>* scratch) {
   if (width <= 1) return;
@@ -139,16 +139,15 @@ void MedianFilterGrid(std::vector<float>* values, int nx, int ny, int width,
   *values = std::move(out);
 }
 
+namespace {
 
-IRTRACK_DETECT_CLONES void AccumulateRow(const std::uint16_t* in,
-                                                                       int width, float* acc) {
+IRTRACK_VECTOR_CLONES void AccumulateRow(const std::uint16_t* in, int width, float* acc) {
   for (int x = 0; x < width; ++x) acc[x] += static_cast<float>(in[x]);
 }
 
 // out[k] = scale * (sum of in[k * group .. k * group + group - 1]).
-IRTRACK_DETECT_CLONES void SumGroups(const float* in, int count,
-                                                                   int group, float scale,
-                                                                   float* out) {
+IRTRACK_VECTOR_CLONES void SumGroups(const float* in, int count, int group, float scale,
+                                     float* out) {
   if (group == 4) {
     for (int k = 0; k < count; ++k) {
       out[k] = scale * ((in[4 * k] + in[4 * k + 1]) + (in[4 * k + 2] + in[4 * k + 3]));
@@ -163,8 +162,7 @@ IRTRACK_DETECT_CLONES void SumGroups(const float* in, int count,
 }
 
 // out[x] = row[x + 1] - row[x] for x < n - 1 (exact in float).
-IRTRACK_DETECT_CLONES void PixelDifferences(
-    const std::uint16_t* row, int n, float* out) {
+IRTRACK_VECTOR_CLONES void PixelDifferences(const std::uint16_t* row, int n, float* out) {
   for (int x = 0; x < n - 1; ++x) {
     out[x] = static_cast<float>(static_cast<int>(row[x + 1]) - static_cast<int>(row[x]));
   }
@@ -172,9 +170,8 @@ IRTRACK_DETECT_CLONES void PixelDifferences(
 
 // Means of 2 x 2 blocks of two full rows: out[k] for the columns 2k, 2k + 1
 // (integer sums, exact).
-IRTRACK_DETECT_CLONES void BinPairs2(const std::uint16_t* r0,
-                                                                   const std::uint16_t* r1,
-                                                                   int count, float* out) {
+IRTRACK_VECTOR_CLONES void BinPairs2(const std::uint16_t* r0, const std::uint16_t* r1, int count,
+                                     float* out) {
   for (int k = 0; k < count; ++k) {
     const int sum = (static_cast<int>(r0[2 * k]) + static_cast<int>(r0[2 * k + 1])) +
                     (static_cast<int>(r1[2 * k]) + static_cast<int>(r1[2 * k + 1]));
@@ -211,9 +208,19 @@ void MedianAndScale(std::vector<float>* values, double* median, double* scale) {
   *scale = std::max(kMadToSigma * SelectKth(values->data(), n, n / 2), kQuantizationNoiseDn);
 }
 
-}  // namespace
-
-namespace {
+// The values of row[x0, n) within centre +- half_range, one at a time
+// (the tails the vector loops leave).
+inline void AccumulateClippedTail(const float* row, int x0, int n, float centre,
+                                  float half_range, float* s1, float* s2, long long* count) {
+  for (int x = x0; x < n; ++x) {
+    const float d = row[x] - centre;
+    if (d >= -half_range && d <= half_range) {
+      *s1 += d;
+      *s2 += d * d;
+      ++*count;
+    }
+  }
+}
 
 // Two blocks of 8 values per step, each sum kept in two registers, so the
 // additions of a step do not wait for those of the step before; the sums
@@ -222,12 +229,12 @@ namespace {
 // below a few thousand DN) lose nothing that matters; the count is exact.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"  // the blocks never cross a call (float_block.h)
-IRTRACK_DETECT_CLONES void AccumulateClippedBlocks(const float* const* rows, int n_rows, int n,
-                                             float centre, float half_range, ClipSums* sums) {
+IRTRACK_VECTOR_CLONES void AccumulateClippedBlocks(const float* const* rows, int n_rows, int n,
+                                                   float centre, float half_range, ClipSums* sums) {
   FloatBlock s1a = {}, s1b = {}, s2a = {}, s2b = {};
   MaskBlock ca = {}, cb = {};
   float s1 = 0.0f, s2 = 0.0f;
-  int count = 0;
+  long long count = 0;
   for (int r = 0; r < n_rows; ++r) {
     const float* values = rows[r];
     int x = 0;
@@ -244,14 +251,7 @@ IRTRACK_DETECT_CLONES void AccumulateClippedBlocks(const float* const* rows, int
       ca -= ka;  // a set lane is -1
       cb -= kb;
     }
-    for (; x < n; ++x) {
-      const float d = values[x] - centre;
-      if (d >= -half_range && d <= half_range) {
-        s1 += d;
-        s2 += d * d;
-        ++count;
-      }
-    }
+    AccumulateClippedTail(values, x, n, centre, half_range, &s1, &s2, &count);
   }
   s1 += SumLanes(s1a + s1b);
   s2 += SumLanes(s2a + s2b);
@@ -259,15 +259,21 @@ IRTRACK_DETECT_CLONES void AccumulateClippedBlocks(const float* const* rows, int
   count += ((c[0] + c[1]) + (c[2] + c[3])) + ((c[4] + c[5]) + (c[6] + c[7]));
   sums->sum += s1;
   sums->sum2 += s2;
-  sums->count += count;
+  sums->count += static_cast<double>(count);
 }
 #pragma GCC diagnostic pop
 
-#if IRTRACK_DETECT_INTRINSICS
+#if IRTRACK_X86_INTRINSICS
+// The lanes of d within [lo, hi].
+__attribute__((target("arch=x86-64-v4"), always_inline)) inline __mmask16 InRange(__m512 d,
+                                                                                  __m512 lo,
+                                                                                  __m512 hi) {
+  return _mm512_mask_cmp_ps_mask(_mm512_cmp_ps_mask(d, lo, _CMP_GE_OQ), d, hi, _CMP_LE_OQ);
+}
+
 // The same with AVX-512: the range test is a lane mask that drives masked
 // additions and a population count, 7 instructions per 16 values against
-// the blocks' 18 per 16 (GCC 12 turns 16-lane vector extensions into
-// scalar code).
+// the blocks' 18 per 16.
 __attribute__((target("arch=x86-64-v4"))) void AccumulateClippedAvx512(
     const float* const* rows, int n_rows, int n, float centre, float half_range, ClipSums* sums) {
   const __m512 c = _mm512_set1_ps(centre);
@@ -283,29 +289,22 @@ __attribute__((target("arch=x86-64-v4"))) void AccumulateClippedAvx512(
     for (; x + 32 <= n; x += 32) {
       const __m512 da = _mm512_sub_ps(_mm512_loadu_ps(values + x), c);
       const __m512 db = _mm512_sub_ps(_mm512_loadu_ps(values + x + 16), c);
-      const __mmask16 ka = _mm512_mask_cmp_ps_mask(_mm512_cmp_ps_mask(da, lo, _CMP_GE_OQ), da, hi, _CMP_LE_OQ);
-      const __mmask16 kb = _mm512_mask_cmp_ps_mask(_mm512_cmp_ps_mask(db, lo, _CMP_GE_OQ), db, hi, _CMP_LE_OQ);
+      const __mmask16 ka = InRange(da, lo, hi), kb = InRange(db, lo, hi);
       s1a = _mm512_mask_add_ps(s1a, ka, s1a, da);
       s1b = _mm512_mask_add_ps(s1b, kb, s1b, db);
       s2a = _mm512_mask3_fmadd_ps(da, da, s2a, ka);
       s2b = _mm512_mask3_fmadd_ps(db, db, s2b, kb);
-      count += __builtin_popcount(static_cast<unsigned>(ka)) + __builtin_popcount(static_cast<unsigned>(kb));
+      count += __builtin_popcount(static_cast<unsigned>(ka)) +
+               __builtin_popcount(static_cast<unsigned>(kb));
     }
     for (; x + 16 <= n; x += 16) {
       const __m512 da = _mm512_sub_ps(_mm512_loadu_ps(values + x), c);
-      const __mmask16 ka = _mm512_mask_cmp_ps_mask(_mm512_cmp_ps_mask(da, lo, _CMP_GE_OQ), da, hi, _CMP_LE_OQ);
+      const __mmask16 ka = InRange(da, lo, hi);
       s1a = _mm512_mask_add_ps(s1a, ka, s1a, da);
       s2a = _mm512_mask3_fmadd_ps(da, da, s2a, ka);
       count += __builtin_popcount(static_cast<unsigned>(ka));
     }
-    for (; x < n; ++x) {
-      const float d = values[x] - centre;
-      if (d >= -half_range && d <= half_range) {
-        s1 += d;
-        s2 += d * d;
-        ++count;
-      }
-    }
+    AccumulateClippedTail(values, x, n, centre, half_range, &s1, &s2, &count);
   }
   // The lanes summed by hand: GCC 12's _mm512_reduce_add_ps trips
   // -Wuninitialized inside its own header.
@@ -324,20 +323,16 @@ __attribute__((target("arch=x86-64-v4"))) void AccumulateClippedAvx512(
 }
 #endif
 
-using AccumulateClippedFn = void (*)(const float* const*, int, int, float, float, ClipSums*);
-
-AccumulateClippedFn SelectAccumulateClipped() {
-#if IRTRACK_DETECT_INTRINSICS
-  if (UseAvx512Kernels()) return AccumulateClippedAvx512;
-#endif
-  return AccumulateClippedBlocks;
-}
-
 }  // namespace
 
 void AccumulateClipped(const float* const* rows, int n_rows, int n, float centre,
                        float half_range, ClipSums* sums) {
-  static const AccumulateClippedFn fn = SelectAccumulateClipped();
+  using Fn = void (*)(const float* const*, int, int, float, float, ClipSums*);
+#if IRTRACK_X86_INTRINSICS
+  static const Fn fn = CpuHasX86_64V4() ? AccumulateClippedAvx512 : AccumulateClippedBlocks;
+#else
+  static const Fn fn = AccumulateClippedBlocks;
+#endif
   fn(rows, n_rows, n, centre, half_range, sums);
 }
 

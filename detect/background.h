@@ -117,6 +117,18 @@ struct ClipSums {
 void AccumulateClipped(const float* const* rows, int n_rows, int n, float centre,
                        float half_range, ClipSums* sums);
 
+// The k-th smallest of the n values (0 <= k < n; the value std::nth_element
+// puts at k, which it may also do to the buffer): by rank counting up to 64
+// values (the mesh's start subsets and median filters), else by
+// nth_element.
+float SelectKth(float* values, int n, int k);
+
+// Median filter of an nx x ny grid (row-major) over width x width nodes
+// (odd; 1 leaves it unchanged); edge nodes use the neighbours they have.
+// `scratch` is reused.
+void MedianFilterGrid(std::vector<float>* values, int nx, int ny, int width,
+                      std::vector<float>* scratch);
+
 // 1/sqrt(12) DN: the rms error of rounding to integer counts, the floor of
 // any noise estimate on integer data.
 inline constexpr double kQuantizationNoiseDn = 0.28867513459481287;

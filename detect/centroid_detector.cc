@@ -69,7 +69,8 @@ void CheckRange(const char* name, double value, double min, double max) {
   }
 }
 
-// Hot loops, compiled for AVX2 and for the baseline and picked at run time.
+// Hot loops, compiled for x86-64-v4, AVX2 and the baseline and picked at load
+// time (IRTRACK_VECTOR_CLONES, core/vector_clones.h).
 // The symmetric filter taps are half = (k[r], k[r+1], ..., k[2r]) (centre
 // first); a radius known at compile time lets the compiler keep all taps in
 // registers and vectorize over x.
@@ -88,8 +89,7 @@ __attribute__((always_inline)) inline void RowFilterFixed(const float* __restric
   }
 }
 
-IRTRACK_DETECT_CLONES void PadRow(const std::uint16_t* in, int width,
-                                                                int pad, float* out) {
+IRTRACK_VECTOR_CLONES void PadRow(const std::uint16_t* in, int width, int pad, float* out) {
   for (int j = 0; j < pad; ++j) out[j] = static_cast<float>(in[0]);
   for (int x = 0; x < width; ++x) out[pad + x] = static_cast<float>(in[x]);
   for (int j = 0; j < pad; ++j) out[pad + width + j] = static_cast<float>(in[width - 1]);
@@ -127,9 +127,8 @@ __attribute__((always_inline)) inline void ColumnFilterAny(const float* const* r
   }
 }
 
-IRTRACK_DETECT_CLONES void RowFilter(const float* in, int width,
-                                                                   const float* half, int radius,
-                                                                   float* out) {
+IRTRACK_VECTOR_CLONES void RowFilter(const float* in, int width, const float* half, int radius,
+                                     float* out) {
   switch (radius) {
     case 1: return RowFilterFixed<1>(in, width, half, out);
     case 2: return RowFilterFixed<2>(in, width, half, out);
@@ -141,9 +140,8 @@ IRTRACK_DETECT_CLONES void RowFilter(const float* in, int width,
   }
 }
 
-IRTRACK_DETECT_CLONES void ColumnFilter(const float* const* rows,
-                                                                      int width, const float* half,
-                                                                      int radius, float* out) {
+IRTRACK_VECTOR_CLONES void ColumnFilter(const float* const* rows, int width, const float* half,
+                                        int radius, float* out) {
   switch (radius) {
     case 1: return ColumnFilterFixed<1>(rows, width, half, out);
     case 2: return ColumnFilterFixed<2>(rows, width, half, out);
@@ -155,9 +153,9 @@ IRTRACK_DETECT_CLONES void ColumnFilter(const float* const* rows,
   }
 }
 
-// Functions on FloatBlocks (detect/float_block.h) are cloned for AVX2 and
-// the baseline; GCC's ABI note on the blocks of the baseline clone is moot
-// (they never cross a call).
+// Functions on FloatBlocks (detect/float_block.h) are cloned like the
+// others; GCC's ABI note on the blocks of the baseline clone is moot (they
+// never cross a call).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
 // Sums of each row over the box of half-width `outer` about every column in
@@ -165,10 +163,9 @@ IRTRACK_DETECT_CLONES void ColumnFilter(const float* const* rows,
 // at distances (inner, outer]. Blocks of 8 columns are summed in registers
 // over all the offsets (a pass per offset through memory cost a store and
 // reload each).
-IRTRACK_DETECT_CLONES void BoxRowSums(const float* __restrict in, int x_lo,
-                                                                    int x_hi, int inner, int outer,
-                                                                    float* __restrict ring_sum,
-                                                                    float* __restrict box_sum) {
+IRTRACK_VECTOR_CLONES void BoxRowSums(const float* __restrict in, int x_lo, int x_hi, int inner,
+                                      int outer, float* __restrict ring_sum,
+                                      float* __restrict box_sum) {
   int x = x_lo;
   for (; x + kFloatBlock <= x_hi; x += kFloatBlock) {
     FloatBlock core = LoadBlock(in + x);
@@ -192,9 +189,8 @@ IRTRACK_DETECT_CLONES void BoxRowSums(const float* __restrict in, int x_lo,
 // columns stay in registers over all the rows: four independent chains of
 // additions, so none waits out the latency of the one before (one
 // accumulator per block through memory costs ~4x).
-IRTRACK_DETECT_CLONES void SumRows(const float* const* rows, int n,
-                                                                 float scale, int x_lo, int x_hi,
-                                                                 float* __restrict out) {
+IRTRACK_VECTOR_CLONES void SumRows(const float* const* rows, int n, float scale, int x_lo, int x_hi,
+                                   float* __restrict out) {
   constexpr int kStep = 4 * kFloatBlock;
   int x = x_lo;
   for (; x + kStep <= x_hi; x += kStep) {
@@ -260,7 +256,7 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
     // live in a ring of 2 outer + 1 slots, computed just before the first
     // output row that needs them (they stay in cache; a frame of them
     // would not).
-    const int slots = 2 * outer + 1;
+    const int slots = std::min(2 * outer + 1, bh);
     row_sums->create(2 * slots, bw);
     int summed_through = -1;
     std::vector<const float*> rows(2 * static_cast<size_t>(outer) + 1);
@@ -370,19 +366,16 @@ inline float Median3(float a, float b, float c) {
 }
 
 // out = min(values, centre + half, ceiling).
-IRTRACK_DETECT_CLONES void CapRow(const float* values,
-                                                                const float* centre,
-                                                                const float* half,
-                                                                const float* ceiling, int n,
-                                                                float* out) {
+IRTRACK_VECTOR_CLONES void CapRow(const float* values, const float* centre, const float* half,
+                                  const float* ceiling, int n, float* out) {
   for (int x = 0; x < n; ++x) {
     out[x] = std::min(values[x], std::min(centre[x] + half[x], ceiling[x]));
   }
 }
 
 // out[4 i + q] = nodes[i] + (q / 4) (nodes[i + 1] - nodes[i]) for i < intervals.
-IRTRACK_DETECT_CLONES void UpsampleStride4(
-    const float* __restrict nodes, int intervals, float* __restrict out) {
+IRTRACK_VECTOR_CLONES void UpsampleStride4(const float* __restrict nodes, int intervals,
+                                           float* __restrict out) {
   for (int i = 0; i < intervals; ++i) {
     const float a = nodes[i], d = nodes[i + 1] - nodes[i];
     out[4 * i] = a;
@@ -393,22 +386,21 @@ IRTRACK_DETECT_CLONES void UpsampleStride4(
 }
 
 // a -= k (cxx + cyy).
-IRTRACK_DETECT_CLONES void SubtractCurvature(
-    const float* __restrict cxx, const float* __restrict cyy, int n, float k,
-    float* __restrict a) {
+IRTRACK_VECTOR_CLONES void SubtractCurvature(const float* __restrict cxx,
+                                             const float* __restrict cyy, int n, float k,
+                                             float* __restrict a) {
   for (int x = 0; x < n; ++x) a[x] -= k * (cxx[x] + cyy[x]);
 }
 
-IRTRACK_DETECT_CLONES void LerpNodes(const float* a, const float* b,
-                                                                   float f, int n, float* out) {
+IRTRACK_VECTOR_CLONES void LerpNodes(const float* a, const float* b, float f, int n, float* out) {
   const float g = 1.0f - f;
   for (int x = 0; x < n; ++x) out[x] = g * a[x] + f * b[x];
 }
 
 // The three sorted values of each column of three rows.
-IRTRACK_DETECT_CLONES void SortColumns3(
-    const float* __restrict r0, const float* __restrict r1, const float* __restrict r2, int n,
-    float* __restrict lo, float* __restrict mid, float* __restrict hi) {
+IRTRACK_VECTOR_CLONES void SortColumns3(const float* __restrict r0, const float* __restrict r1,
+                                        const float* __restrict r2, int n, float* __restrict lo,
+                                        float* __restrict mid, float* __restrict hi) {
   for (int x = 0; x < n; ++x) {
     const float a = r0[x], b = r1[x], c = r2[x];
     const float l = std::min(a, b), h = std::max(a, b);
@@ -419,27 +411,30 @@ IRTRACK_DETECT_CLONES void SortColumns3(
   }
 }
 
-// out[x] = clamp(row[x], m - half[x], m + half[x]), m the median of the 3 x 3
-// values around x, from the sorted columns (exact median of 9: the median
-// of max(lows), median(mids), min(highs)). Columns 0 and n - 1 are done by
-// the caller.
-IRTRACK_DETECT_CLONES void ClipToMedian9(
+// out[x] = clamp(row[x], m - half[x], m + half[x]), m the median of the nine
+// values of the sorted columns l, x, r (exact for any nine values: the
+// median of max(lows), median(mids) and min(highs)).
+__attribute__((always_inline)) inline void ClipToMedianOfColumns(
     const float* row, const float* lo, const float* mid, const float* hi, const float* half,
-    int n, float* out) {
+    int l, int x, int r, float* out) {
+  const float a = std::max(std::max(lo[l], lo[x]), lo[r]);
+  const float c = std::min(std::min(hi[l], hi[x]), hi[r]);
+  const float m = Median3(a, Median3(mid[l], mid[x], mid[r]), c);
+  out[x] = std::clamp(row[x], m - half[x], m + half[x]);
+}
+
+// That for the 3 x 3 values around each x; columns 0 and n - 1 are done by
+// the caller.
+IRTRACK_VECTOR_CLONES void ClipToMedian9(const float* row, const float* lo, const float* mid,
+                                         const float* hi, const float* half, int n, float* out) {
   for (int x = 1; x < n - 1; ++x) {
-    const float a = std::max(std::max(lo[x - 1], lo[x]), lo[x + 1]);
-    const float c = std::min(std::min(hi[x - 1], hi[x]), hi[x + 1]);
-    const float m = Median3(a, Median3(mid[x - 1], mid[x], mid[x + 1]), c);
-    out[x] = std::clamp(row[x], m - half[x], m + half[x]);
+    ClipToMedianOfColumns(row, lo, mid, hi, half, x - 1, x, x + 1, out);
   }
 }
 
-
-IRTRACK_DETECT_CLONES void AddRow(const float* row, int n,
-                                                                float* acc) {
+IRTRACK_VECTOR_CLONES void AddRow(const float* row, int n, float* acc) {
   for (int x = 0; x < n; ++x) acc[x] += row[x];
 }
-
 
 // The bins the local background and its curvature are computed from, each
 // clipped to the median of its 3 x 3 neighbourhood +- clip_sigma times the
@@ -494,14 +489,10 @@ void ClipBins(const cv::Mat1f& bins, const BackgroundMesh& mesh, double clip_sig
     float* out = cs.clipped[by];
     if (bw >= 3) ClipToMedian9(r1, lo, mid, hi, half, bw, out);
     // The first and last columns: the median of their 2 x 3 neighbourhood's
-    // 3 x 3 with the edge column repeated (the same identity on the sorted
-    // columns, exact for any nine values).
+    // 3 x 3 with the edge column repeated.
     for (const int x : {0, bw - 1}) {
-      const int l = std::max(0, x - 1), r = std::min(bw - 1, x + 1);
-      const float a = std::max({lo[l], lo[x], lo[r]});
-      const float c = std::min({hi[l], hi[x], hi[r]});
-      const float m = Median3(a, Median3(mid[l], mid[x], mid[r]), c);
-      out[x] = std::clamp(r1[x], m - half[x], m + half[x]);
+      ClipToMedianOfColumns(r1, lo, mid, hi, half, std::max(0, x - 1), x,
+                            std::min(bw - 1, x + 1), out);
     }
   }
 }
@@ -650,9 +641,9 @@ void InterpolationWeights(int count, double x0, double step, int width, std::vec
   }
 }
 
-IRTRACK_DETECT_CLONES void InterpolateWithWeights(
-    const float* values, const int* index, const float* weight, int width, float* row,
-    int count) {
+IRTRACK_VECTOR_CLONES void InterpolateWithWeights(const float* values, const int* index,
+                                                  const float* weight, int width, float* row,
+                                                  int count) {
   if (count < 2) {
     for (int x = 0; x < width; ++x) row[x] = values[0];
     return;
@@ -664,20 +655,15 @@ IRTRACK_DETECT_CLONES void InterpolateWithWeights(
   }
 }
 
-IRTRACK_DETECT_CLONES void LerpRows(const float* a, const float* b,
-                                                                  float f, int width,
-                                                                  float* out) {
+IRTRACK_VECTOR_CLONES void LerpRows(const float* a, const float* b, float f, int width,
+                                    float* out) {
   const float g = 1.0f - f;
   for (int x = 0; x < width; ++x) out[x] = g * a[x] + f * b[x];
 }
 
-
-
 // mask = snr > threshold * calibration; returns whether any is set.
-IRTRACK_DETECT_CLONES bool ThresholdSnr(const float* snr,
-                                                                      const float* calibration,
-                                                                      int width, float threshold,
-                                                                      unsigned char* mask) {
+IRTRACK_VECTOR_CLONES bool ThresholdSnr(const float* snr, const float* calibration, int width,
+                                        float threshold, unsigned char* mask) {
   unsigned char any = 0;
   for (int x = 0; x < width; ++x) {
     const unsigned char hit = snr[x] > threshold * calibration[x] ? 255 : 0;
@@ -685,27 +671,6 @@ IRTRACK_DETECT_CLONES bool ThresholdSnr(const float* snr,
     any |= hit;
   }
   return any != 0;
-}
-
-// Median filter of a small grid of node values.
-void MedianFilterNodes(std::vector<float>* values, int nx, int ny, int width) {
-  if (width <= 1) return;
-  const int half = width / 2;
-  std::vector<float> out(values->size()), window;
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      window.clear();
-      for (int dj = -half; dj <= half; ++dj) {
-        for (int di = -half; di <= half; ++di) {
-          const int jj = j + dj, ii = i + di;
-          if (jj >= 0 && jj < ny && ii >= 0 && ii < nx) window.push_back((*values)[jj * nx + ii]);
-        }
-      }
-      std::nth_element(window.begin(), window.begin() + window.size() / 2, window.end());
-      out[j * nx + i] = window[window.size() / 2];
-    }
-  }
-  *values = std::move(out);
 }
 
 // Values of a mesh map along one image row, linear between node columns.
@@ -738,8 +703,8 @@ void InterpolateRow(const BackgroundMesh& mesh, const std::vector<float>& values
 // (x = 2k + 0.5) to every pixel of a row, constant beyond the first and
 // last centres: the weights are 3/4 and 1/4 in turn, so no gather is
 // needed. Equal to InterpolateWithWeights for bin 2.
-IRTRACK_DETECT_CLONES void UpsampleBins2(
-    const float* __restrict values, int count, int width, float* __restrict row) {
+IRTRACK_VECTOR_CLONES void UpsampleBins2(const float* __restrict values, int count, int width,
+                                         float* __restrict row) {
   if (count < 2) {
     for (int x = 0; x < width; ++x) row[x] = values[0];
     return;
@@ -763,8 +728,7 @@ IRTRACK_DETECT_CLONES void UpsampleBins2(
 }
 
 // row[x] = numerator / row[x].
-IRTRACK_DETECT_CLONES void ReciprocalRow(float* row, int n,
-                                                                       float numerator) {
+IRTRACK_VECTOR_CLONES void ReciprocalRow(float* row, int n, float numerator) {
   for (int x = 0; x < n; ++x) row[x] = numerator / row[x];
 }
 
@@ -777,10 +741,10 @@ IRTRACK_DETECT_CLONES void ReciprocalRow(float* row, int n,
 // inverse noise is linear in y instead of the noise, which differs by
 // f (1 - f) (dn / n)^2 between node rows: ~1e-4 for a 2 % step of the mesh.
 // Returns the row's largest SNR (a row below the threshold cannot hold a hit).
-IRTRACK_DETECT_CLONES float SnrRow(
-    const float* filtered, const float* b0, const float* b1, float fb, const float* q0,
-    const float* q1, float fq, const float* inverse_inflation, int width, float scale,
-    float* snr) {
+IRTRACK_VECTOR_CLONES float SnrRow(const float* filtered, const float* b0, const float* b1,
+                                   float fb, const float* q0, const float* q1, float fq,
+                                   const float* inverse_inflation, int width, float scale,
+                                   float* snr) {
   const float gb = 1.0f - fb, gq = 1.0f - fq;
   float highest = -std::numeric_limits<float>::infinity();
 #pragma omp simd reduction(max : highest)
@@ -1050,7 +1014,8 @@ void CentroidDetector::CalibrateSnr() {
       calibration_[static_cast<size_t>(j) * nx + i] = static_cast<float>(std::max(1.0, scale));
     }
   }
-  MedianFilterNodes(&calibration_, nx, ny, options_.background.median_filter_cells);
+  MedianFilterGrid(&calibration_, nx, ny, options_.background.median_filter_cells,
+                   &median_scratch_);
 }
 
 void CentroidDetector::FindPeaks() {

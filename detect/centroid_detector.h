@@ -238,13 +238,14 @@ class CentroidDetector {
   std::vector<float> calibration_;  // per mesh cell, >= 1
   std::vector<float> interior_inverse_inflation_;
   std::vector<const float*> calibration_rows_;  // a cell's sampled SNR rows (CalibrateSnr)
+  std::vector<float> median_scratch_;           // MedianFilterGrid's (CalibrateSnr)
   std::vector<const float*> rows_;
   std::unique_ptr<CurvatureScratch> curvature_;
   std::vector<float> inflation_row_, bin_rows_, inverse_noise_rows_, bin_scratch_;
   cv::Mat1f bin_means_, annulus_;
   cv::Mat1f inflation_;             // noise inflation per bin column, by vertical half-width (AnnulusMeans)
   int annulus_inner_bins_ = 0, annulus_outer_bins_ = 0;
-  cv::Mat1f annulus_row_sums_;     // box sums of the bin rows (AnnulusMeans)
+  cv::Mat1f annulus_row_sums_;     // ring and box sums of recent bin rows, a ring buffer (AnnulusMeans)
   std::vector<int> bin_index_;
   std::vector<float> bin_weight_;
   cv::Mat labels_;

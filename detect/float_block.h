@@ -6,40 +6,15 @@
 // register or to two SSE halves. Internal to detect/.
 #pragma once
 
-#include <cstdlib>
 #include <cstring>
 
-// IRTRACK_DETECT_CLONES: a loop compiled for x86-64-v4 (AVX-512, 512-bit
-// vectors preferred: detect/CMakeLists.txt), AVX2 and the baseline, the
-// best picked at load time (GCC function multi-versioning). The few loops
-// the compiler does not vectorize well at 512 bits have hand-written
-// AVX-512 versions behind IRTRACK_DETECT_INTRINSICS, picked once at run
-// time. Define IRTRACK_NO_CLONES to build one portable version only.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(IRTRACK_NO_CLONES)
-#define IRTRACK_DETECT_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
-#define IRTRACK_DETECT_INTRINSICS 1
-#else
-#define IRTRACK_DETECT_CLONES
-#define IRTRACK_DETECT_INTRINSICS 0
-#endif
-
-namespace irtrack::detect {
-
-// Whether the hand-written AVX-512 kernels run: the CPU has AVX-512
-// (F, VL, BW, DQ) and IRTRACK_NO_AVX512 is not set in the environment (the
-// tests run the portable kernels that way too).
-inline bool UseAvx512Kernels() {
-#if IRTRACK_DETECT_INTRINSICS
-  if (std::getenv("IRTRACK_NO_AVX512") != nullptr) return false;
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
-         __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq");
-#else
-  return false;
-#endif
-}
-
-}  // namespace irtrack::detect
+// The detector's loops are cloned with IRTRACK_VECTOR_CLONES
+// (core/vector_clones.h; 512-bit vectors preferred in the x86-64-v4 clone:
+// detect/CMakeLists.txt). GCC 12 compiles 16-lane vector extensions to
+// scalar code, so the few loops that need masks or many registers at 512
+// bits have hand-written AVX-512 versions, behind IRTRACK_X86_INTRINSICS
+// and picked once at run time (CpuHasX86_64V4).
+#include "core/vector_clones.h"
 
 namespace irtrack::detect {
 

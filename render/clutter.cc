@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "render/vector_clones.h"
+#include "core/vector_clones.h"
 
 namespace irtrack::render {
 

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "render/vector_clones.h"
+#include "core/vector_clones.h"
 
 #if IRTRACK_X86_INTRINSICS
 #include <immintrin.h>

@@ -22,7 +22,7 @@
 // branch-free float approximations of log (atanh series; absolute error
 // < 4e-6, float rounding of e ln2) and of sin/cos (Taylor to degree 11 on
 // [-pi/4, pi/4]; < 3e-7), written as plain loops that compilers vectorize
-// (render/vector_clones.h); the Philox words come from AVX-512 or AVX2
+// (core/vector_clones.h); the Philox words come from AVX-512 or AVX2
 // intrinsics when the CPU has them (integer arithmetic: the same words).
 // No libm call but sqrt, so the same bytes come out on every instruction
 // set (tested: render/same_bytes_on_every_isa).

@@ -11,12 +11,24 @@ irtrack_add_test(NAME detect/psf_fit_test SRCS psf_fit_test.cc DEPS irtrack_dete
 irtrack_add_test(NAME detect/cramer_rao_test SRCS cramer_rao_test.cc DEPS irtrack_detect)
 irtrack_add_test(NAME detect/background_test
   SRCS background_test.cc DEPS irtrack_detect irtrack_detect_testing)
-# The same tests on the portable kernels (detect/float_block.h), what a
-# machine without AVX-512 runs.
+# The same tests on the detector built for baseline x86-64 (no clones, no
+# AVX-512 kernels: core/vector_clones.h), what a machine without AVX-512 or
+# AVX2 runs.
+get_target_property(detect_sources irtrack_detect SOURCES)
+list(TRANSFORM detect_sources PREPEND ${PROJECT_SOURCE_DIR}/detect/)
+add_library(irtrack_detect_baseline STATIC ${detect_sources})
+target_include_directories(irtrack_detect_baseline PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(irtrack_detect_baseline PUBLIC irtrack_core opencv_core opencv_imgproc
+  opencv_imgcodecs Ceres::ceres Eigen3::Eigen PkgConfig::CFITSIO Threads::Threads)
+target_compile_definitions(irtrack_detect_baseline PRIVATE IRTRACK_NO_CLONES)
+target_compile_options(irtrack_detect_baseline PRIVATE ${IRTRACK_DETECT_OPTIONS})
+irtrack_set_common(irtrack_detect_baseline)
+add_library(irtrack_detect_testing_baseline STATIC synthetic_frame.cc synthetic_dataset.cc)
+target_link_libraries(irtrack_detect_testing_baseline PUBLIC irtrack_detect_baseline)
+irtrack_set_common(irtrack_detect_testing_baseline)
 foreach(name background_test centroid_detector_test)
-  add_test(NAME detect/${name}_portable COMMAND detect_${name})
-  set_tests_properties(detect/${name}_portable PROPERTIES LABELS unit
-    ENVIRONMENT "IRTRACK_SOURCE_DIR=${PROJECT_SOURCE_DIR};IRTRACK_NO_AVX512=1")
+  irtrack_add_test(NAME detect/${name}_baseline SRCS ${name}.cc
+    DEPS irtrack_detect_baseline irtrack_detect_testing_baseline)
 endforeach()
 irtrack_add_test(NAME detect/tracker_test SRCS tracker_test.cc DEPS irtrack_detect)
 irtrack_add_test(NAME detect/burnout_test SRCS burnout_test.cc DEPS irtrack_detect)

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -21,8 +22,8 @@ TEST(TruncatedGaussianStdRatio, ReferenceValue) {
 }
 
 // One clipping pass over rows with vector bodies and scalar tails, against
-// double sums: the AVX-512 kernel or (IRTRACK_NO_AVX512, the *_portable
-// test run) the portable one.
+// double sums: this CPU's kernel, and the portable one in the *_baseline
+// test run.
 TEST(AccumulateClipped, MatchesDoubleSumsOverRowsWithTails) {
   std::mt19937_64 rng(5);
   std::normal_distribution<float> value(1000.0f, 20.0f);
@@ -50,6 +51,36 @@ TEST(AccumulateClipped, MatchesDoubleSumsOverRowsWithTails) {
     EXPECT_EQ(sums.count, count) << n;
     EXPECT_NEAR(sums.sum, sum, 1e-5 * sum2 + 1e-3) << n;
     EXPECT_NEAR(sums.sum2, sum2, 1e-5 * sum2) << n;
+  }
+  // No values (no rows, empty rows): the sums are unchanged.
+  ClipSums sums{1.0, 2.0, 3.0};
+  const float row[1] = {0.0f};
+  const float* rows[1] = {row};
+  AccumulateClipped(rows, 0, 1, 0.0f, 1.0f, &sums);
+  AccumulateClipped(rows, 1, 0, 0.0f, 1.0f, &sums);
+  EXPECT_EQ(sums.sum, 1.0);
+  EXPECT_EQ(sums.sum2, 2.0);
+  EXPECT_EQ(sums.count, 3.0);
+}
+
+// The k-th smallest equals std::nth_element's for buffers up to and beyond
+// the 64 values the rank count takes, with ties and infinities.
+TEST(SelectKth, MatchesNthElement) {
+  std::mt19937_64 rng(9);
+  std::uniform_int_distribution<int> level(-5, 5);  // many ties
+  for (const int n : {1, 2, 9, 15, 16, 17, 25, 48, 49, 63, 64, 65, 100}) {
+    for (int trial = 0; trial < 20; ++trial) {
+      std::vector<float> values(static_cast<size_t>(n));
+      for (float& v : values) v = 0.5f * static_cast<float>(level(rng));
+      if (trial % 5 == 0) values[0] = std::numeric_limits<float>::infinity();
+      if (trial % 5 == 1) values[static_cast<size_t>(n) - 1] = -std::numeric_limits<float>::infinity();
+      for (const int k : {0, n / 2, n - 1}) {
+        std::vector<float> expected = values, buffer = values;
+        std::nth_element(expected.begin(), expected.begin() + k, expected.end());
+        EXPECT_EQ(SelectKth(buffer.data(), n, k), expected[static_cast<size_t>(k)])
+            << "n " << n << " k " << k << " trial " << trial;
+      }
+    }
   }
 }
 
