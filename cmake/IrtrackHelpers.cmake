@@ -3,6 +3,8 @@
 # with the project's warnings and include root.
 # irtrack_add_test(NAME module/test SRCS ... DEPS ... [LABELS ...]): a
 # GoogleTest binary registered with CTest under the name module/test.
+# irtrack_add_baseline_library(name target): target's sources built again
+# for baseline x86-64 (IRTRACK_NO_CLONES: core/vector_clones.h), for tests.
 
 set(IRTRACK_WARNINGS -Wall -Wextra -Wpedantic)
 
@@ -42,4 +44,23 @@ function(irtrack_add_test)
   if(ARG_TIMEOUT)
     set_tests_properties(${ARG_NAME} PROPERTIES TIMEOUT ${ARG_TIMEOUT})
   endif()
+endfunction()
+
+# A copy of library `target` with the same sources, links and compile
+# options, built with IRTRACK_NO_CLONES: no multi-versioned loops and no
+# hand-written x86 kernels, what a CPU without AVX2 runs. The tests link it
+# to check the portable code on machines that would never select it.
+function(irtrack_add_baseline_library name target)
+  get_target_property(sources ${target} SOURCES)
+  get_target_property(dir ${target} SOURCE_DIR)
+  list(TRANSFORM sources PREPEND ${dir}/)
+  add_library(${name} STATIC ${sources})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+  get_target_property(libs ${target} LINK_LIBRARIES)
+  target_link_libraries(${name} PUBLIC ${libs})
+  get_target_property(options ${target} COMPILE_OPTIONS)
+  if(options)
+    target_compile_options(${name} PRIVATE ${options})
+  endif()
+  target_compile_definitions(${name} PRIVATE IRTRACK_NO_CLONES)
 endfunction()

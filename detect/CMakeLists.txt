@@ -21,9 +21,7 @@ irtrack_add_library(NAME irtrack_detect
 # this enables only that pragma (no OpenMP runtime). On x86-64 the
 # x86-64-v4 clones (core/vector_clones.h) use 512-bit vectors, which GCC's
 # generic tuning would otherwise split in two.
-set(IRTRACK_DETECT_OPTIONS -fopenmp-simd)
+target_compile_options(irtrack_detect PRIVATE -fopenmp-simd)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  list(APPEND IRTRACK_DETECT_OPTIONS -mprefer-vector-width=512)
+  target_compile_options(irtrack_detect PRIVATE -mprefer-vector-width=512)
 endif()
-set(IRTRACK_DETECT_OPTIONS ${IRTRACK_DETECT_OPTIONS} PARENT_SCOPE)
-target_compile_options(irtrack_detect PRIVATE ${IRTRACK_DETECT_OPTIONS})

@@ -14,15 +14,7 @@ irtrack_add_test(NAME detect/background_test
 # The same tests on the detector built for baseline x86-64 (no clones, no
 # AVX-512 kernels: core/vector_clones.h), what a machine without AVX-512 or
 # AVX2 runs.
-get_target_property(detect_sources irtrack_detect SOURCES)
-list(TRANSFORM detect_sources PREPEND ${PROJECT_SOURCE_DIR}/detect/)
-add_library(irtrack_detect_baseline STATIC ${detect_sources})
-target_include_directories(irtrack_detect_baseline PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
-target_link_libraries(irtrack_detect_baseline PUBLIC irtrack_core opencv_core opencv_imgproc
-  opencv_imgcodecs Ceres::ceres Eigen3::Eigen PkgConfig::CFITSIO Threads::Threads)
-target_compile_definitions(irtrack_detect_baseline PRIVATE IRTRACK_NO_CLONES)
-target_compile_options(irtrack_detect_baseline PRIVATE ${IRTRACK_DETECT_OPTIONS})
-irtrack_set_common(irtrack_detect_baseline)
+irtrack_add_baseline_library(irtrack_detect_baseline irtrack_detect)
 add_library(irtrack_detect_testing_baseline STATIC synthetic_frame.cc synthetic_dataset.cc)
 target_link_libraries(irtrack_detect_testing_baseline PUBLIC irtrack_detect_baseline)
 irtrack_set_common(irtrack_detect_testing_baseline)

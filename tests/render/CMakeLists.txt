@@ -14,15 +14,7 @@ endforeach()
 
 # Same bytes on every instruction set: the renderer built with its
 # multi-versioned kernels (this CPU's best) and built for baseline x86-64.
-get_target_property(render_sources irtrack_render SOURCES)
-list(TRANSFORM render_sources PREPEND ${PROJECT_SOURCE_DIR}/render/)
-add_library(irtrack_render_baseline STATIC ${render_sources})
-target_include_directories(irtrack_render_baseline PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
-target_link_libraries(irtrack_render_baseline PUBLIC irtrack_core irtrack_sim opencv_core opencv_imgproc
-  opencv_imgcodecs PkgConfig::CFITSIO Threads::Threads yaml-cpp)
-target_compile_definitions(irtrack_render_baseline PRIVATE IRTRACK_NO_CLONES)
-target_compile_options(irtrack_render_baseline PRIVATE -ffp-contract=off -fno-math-errno)
-irtrack_set_common(irtrack_render_baseline)
+irtrack_add_baseline_library(irtrack_render_baseline irtrack_render)
 add_executable(render_frame_hash frame_hash_main.cc)
 target_link_libraries(render_frame_hash PRIVATE irtrack_render)
 add_executable(render_frame_hash_baseline frame_hash_main.cc)
