@@ -253,15 +253,14 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
     // the whole box's (slot + slots). The annulus of a bin is then the
     // ring columns of the rows within the inner half-width and the whole
     // box of the rows beyond it: 2 hy + 1 rows, all added. The row sums
-    // live in a ring of 2 outer + 1 slots, computed just before the first
-    // output row that needs them (they stay in cache; a frame of them
-    // would not).
+    // live in a ring of 2 outer + 1 slots (bh if fewer), each computed
+    // just before the first output row that needs it.
     const int slots = std::min(2 * outer + 1, bh);
     row_sums->create(2 * slots, bw);
     int summed_through = -1;
     std::vector<const float*> rows(2 * static_cast<size_t>(outer) + 1);
     for (int by = 0; by < bh; ++by) {
-      for (; summed_through < std::min(bh - 1, by + outer); ) {
+      while (summed_through < std::min(bh - 1, by + outer)) {
         ++summed_through;
         const int slot = summed_through % slots;
         BoxRowSums(means[summed_through], x_lo, x_hi, inner, outer, (*row_sums)[slot],
