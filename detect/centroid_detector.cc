@@ -224,6 +224,17 @@ IRTRACK_VECTOR_CLONES void SumRows(const float* const* rows, int n, float scale,
 
 #pragma GCC diagnostic pop
 
+// Bins of the ring between the (2 hx + 1) x (2 hy + 1) box and the
+// (2 ix + 1) x (2 iy + 1) box inside it.
+inline double RingBins(int hx, int hy, int ix, int iy) {
+  return double(2 * hx + 1) * (2 * hy + 1) - double(2 * ix + 1) * (2 * iy + 1);
+}
+
+// The half-width, at most `outer`, of a box about bin b that stays inside
+// the n bins of its axis: the annulus boxes shrink symmetrically near the
+// frame's edges.
+inline int FittingHalfWidth(int b, int n, int outer) { return std::min({outer, b, n - 1 - b}); }
+
 // Mean over the annulus of bins between the (2 inner + 1)^2 and the
 // (2 outer + 1)^2 boxes around each bin, from separable box sums (rows,
 // then columns; in float: the sums of ~50 bins lose ~1e-6 of the level).
@@ -239,7 +250,7 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
   const int bh = means.rows;
   annulus->create(bh, bw);
   inflation->create(outer + 1, bw);
-  const double n_full = double(2 * outer + 1) * (2 * outer + 1) - double(2 * inner + 1) * (2 * inner + 1);
+  const double n_full = RingBins(outer, outer, inner, inner);
   *full_annulus_px = n_full * bin_area_px;
   const double full_var = k2 + ks / *full_annulus_px;
   auto inflation_for = [&](double n) {
@@ -266,21 +277,20 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
         BoxRowSums(means[summed_through], x_lo, x_hi, inner, outer, (*row_sums)[slot],
                    (*row_sums)[slots + slot]);
       }
-      const int hy = std::min({outer, by, bh - 1 - by});
+      const int hy = FittingHalfWidth(by, bh, outer);
       const int iy = std::min(inner, hy);
       for (int dy = -hy; dy <= hy; ++dy) {
         rows[dy + hy] = (*row_sums)[(std::abs(dy) <= iy ? 0 : slots) + (by + dy) % slots];
       }
-      const double n = double(2 * outer + 1) * (2 * hy + 1) - double(2 * inner + 1) * (2 * iy + 1);
+      const double n = RingBins(outer, hy, inner, iy);
       SumRows(rows.data(), 2 * hy + 1, static_cast<float>(1.0 / n), x_lo, x_hi, (*annulus)[by]);
     }
   }
   for (int hy = 0; hy <= outer; ++hy) {
     float* infl = (*inflation)[hy];
     for (int bx = 0; bx < bw; ++bx) {
-      const int hx = std::min({outer, bx, bw - 1 - bx});
-      const int ix = std::min(inner, hx), iy = std::min(inner, hy);
-      const double n = double(2 * hx + 1) * (2 * hy + 1) - double(2 * ix + 1) * (2 * iy + 1);
+      const int hx = FittingHalfWidth(bx, bw, outer);
+      const double n = RingBins(hx, hy, std::min(inner, hx), std::min(inner, hy));
       // Inside, the full annulus (exactly 1); a one-bin-wide frame edge
       // (no ring) takes the bin itself, and its noise.
       infl[bx] = hx == outer && hy == outer ? 1.0f : inflation_for(n > 0.0 ? n : 1.0);
@@ -307,10 +317,9 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
         bx = x_hi - 1;
         continue;
       }
-      const int hx = std::min({outer, bx, bw - 1 - bx});
-      const int hy = std::min({outer, by, bh - 1 - by});
+      const int hx = FittingHalfWidth(bx, bw, outer), hy = FittingHalfWidth(by, bh, outer);
       const int ix = std::min(inner, hx), iy = std::min(inner, hy);
-      const double n = double(2 * hx + 1) * (2 * hy + 1) - double(2 * ix + 1) * (2 * iy + 1);
+      const double n = RingBins(hx, hy, ix, iy);
       // A one-bin-wide frame edge: the bin itself.
       out[bx] = n > 0.0 ? static_cast<float>((box(bx, by, hx, hy) - box(bx, by, ix, iy)) / n)
                         : means(by, bx);
@@ -327,7 +336,7 @@ double RingMomentPx2(int h, int i, int hy, int iy, int bin) {
   auto sum_x2 = [](int hx, int hy_) {  // sum of x^2 over a (2hx+1)(2hy+1) box of bins
     return double(2 * hy_ + 1) * hx * (hx + 1) * (2 * hx + 1) / 3.0;
   };
-  const double n = double(2 * h + 1) * (2 * hy + 1) - double(2 * i + 1) * (2 * iy + 1);
+  const double n = RingBins(h, hy, i, iy);
   if (n <= 0.0) return 0.0;
   const double ring_bins2 = (sum_x2(h, hy) - sum_x2(i, iy)) / n;
   double interpolation = 0.0;  // mean of t (1 - t) bin^2 over the pixel phases
@@ -571,8 +580,8 @@ void CorrectCurvature(const cv::Mat1f& bins, int inner, int outer, int bin, int 
     }
   }
   auto excess = [&](int b, int n, int other_b, int other_n) {
-    const int h = std::min({outer, b, n - 1 - b});
-    const int ho = std::min({outer, other_b, other_n - 1 - other_b});
+    const int h = FittingHalfWidth(b, n, outer);
+    const int ho = FittingHalfWidth(other_b, other_n, outer);
     return cs.excess[static_cast<size_t>(h) * sides + ho];
   };
   const float interior = static_cast<float>(cs.excess[static_cast<size_t>(outer) * sides + outer]);
@@ -902,7 +911,7 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   auto cached_inflation_row = [&](int by) -> const float* {
     float* row = bin_rows_.data() + static_cast<size_t>(by % 2 + 2) * width;
     if (cached_inflation[by % 2] != by) {
-      bins_to_row(inflation_[std::min({outer, by, annulus_.rows - 1 - by})], row);
+      bins_to_row(inflation_[FittingHalfWidth(by, annulus_.rows, outer)], row);
       cached_inflation[by % 2] = by;
     }
     return row;
@@ -1361,9 +1370,8 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
   // source: it gets the windowed centroid instead, with a conservative
   // variance, flagged kFlagFitFailed, the matched filter's SNR and the
   // linear flux there (not the failed fit's: its flux and sigma are those
-  // of wherever it ended).
-  // The fallback of a failed fit of a compact source: the windowed centroid
-  // with a conservative variance and the candidate's SNR.
+  // of wherever it ended). The same fallback serves a failed fit whose
+  // footprint (below) turns out compact.
   auto use_windowed_centroid = [&] {
     const double snr = std::max(candidate_snr, 1.0);
     detection->pixel = Eigen::Vector2d(u0, v0);
