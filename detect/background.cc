@@ -90,10 +90,13 @@ __attribute__((target("arch=x86-64-v4"))) float SelectKthAvx512(float* values, i
     valid[b] = static_cast<__mmask16>((1u << left) - 1u);
     v[b] = left > 0 ? _mm512_mask_loadu_ps(inf, valid[b], values + 16 * b) : inf;
   }
+  // Only the registers that hold values are compared (a median of nine, the
+  // mesh's median filter, needs one).
+  const int blocks = (n + 15) / 16;
   for (int i = 0; i < n; ++i) {
     const __m512 x = _mm512_set1_ps(values[i]);
     int less = 0, less_equal = 0;
-    for (int b = 0; b < 4; ++b) {
+    for (int b = 0; b < blocks; ++b) {
       less += __builtin_popcount(static_cast<unsigned>(_mm512_cmp_ps_mask(v[b], x, _CMP_LT_OQ)));
       less_equal += __builtin_popcount(
           static_cast<unsigned>(_mm512_mask_cmp_ps_mask(valid[b], v[b], x, _CMP_LE_OQ)));

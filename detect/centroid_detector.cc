@@ -21,10 +21,10 @@
 namespace irtrack::detect {
 
 struct CurvatureScratch {
-  cv::Mat1f clipped, curvature_input;
-  std::vector<int> node_row;
-  std::vector<float> half_rows, ceiling_rows, lo, mid, hi, node_xx, node_yy, vsmall, vbig, grid_xx, grid_yy, row_xx, row_yy;
-  std::vector<double> psmall, pbig, excess;
+  cv::Mat1f clipped;
+  std::vector<int> node_row, node_by, snapshot_row;
+  std::vector<float> half_rows, ceiling_rows, lo, mid, hi, node_xx, node_yy, grid_xx, grid_yy, row_xx, row_yy;
+  std::vector<double> column_sums, snapshots, vsmall, vbig, psmall, pbig, excess;
 };
 
 namespace {
@@ -373,11 +373,56 @@ inline float Median3(float a, float b, float c) {
   return std::max(std::min(a, b), std::min(std::max(a, b), c));
 }
 
-// out = min(values, centre + half, ceiling).
-IRTRACK_VECTOR_CLONES void CapRow(const float* values, const float* centre, const float* half,
-                                  const float* ceiling, int n, float* out) {
+// sums[x] += min(values[x], centre[x] + half[x], ceiling[x]): a row of the
+// curvature's capped input added to the running column sums (in double:
+// they run over the whole frame).
+IRTRACK_VECTOR_CLONES void AddCappedRow(const float* __restrict values,
+                                        const float* __restrict centre,
+                                        const float* __restrict half,
+                                        const float* __restrict ceiling, int n,
+                                        double* __restrict sums) {
   for (int x = 0; x < n; ++x) {
-    out[x] = std::min(values[x], std::min(centre[x] + half[x], ceiling[x]));
+    sums[x] += std::min(values[x], std::min(centre[x] + half[x], ceiling[x]));
+  }
+}
+
+// out = a - b, or a where b is null.
+IRTRACK_VECTOR_CLONES void SubtractRows(const double* __restrict a, const double* __restrict b,
+                                        int n, double* __restrict out) {
+  if (b == nullptr) {
+    std::copy(a, a + n, out);
+    return;
+  }
+  for (int x = 0; x < n; ++x) out[x] = a[x] - b[x];
+}
+
+// The prefix sums pa[0] = 0, pa[x + 1] = pa[x] + a[x] of a and of b. The
+// rows are cut into kPrefixChains pieces whose running sums are independent
+// chains of additions (one chain per row waits out an addition's latency at
+// every element), then each piece is offset by the totals before it.
+constexpr int kPrefixChains = 4;
+void PrefixSums2(const double* a, const double* b, int n, double* pa, double* pb) {
+  const int len = (n + kPrefixChains - 1) / kPrefixChains;
+  double ra[kPrefixChains] = {}, rb[kPrefixChains] = {};
+  pa[0] = pb[0] = 0.0;
+  for (int k = 0; k < len; ++k) {
+    for (int c = 0; c < kPrefixChains; ++c) {
+      const int x = c * len + k;
+      if (x >= n) continue;  // the last piece may be shorter
+      ra[c] += a[x];
+      rb[c] += b[x];
+      pa[x + 1] = ra[c];
+      pb[x + 1] = rb[c];
+    }
+  }
+  double oa = 0.0, ob = 0.0;
+  for (int c = 1; c < kPrefixChains; ++c) {
+    oa += ra[c - 1];
+    ob += rb[c - 1];
+    for (int x = c * len; x < std::min(n, (c + 1) * len); ++x) {
+      pa[x + 1] += oa;
+      pb[x + 1] += ob;
+    }
   }
 }
 
@@ -438,10 +483,6 @@ IRTRACK_VECTOR_CLONES void ClipToMedian9(const float* row, const float* lo, cons
   for (int x = 1; x < n - 1; ++x) {
     ClipToMedianOfColumns(row, lo, mid, hi, half, x - 1, x, x + 1, out);
   }
-}
-
-IRTRACK_VECTOR_CLONES void AddRow(const float* row, int n, float* acc) {
-  for (int x = 0; x < n; ++x) acc[x] += row[x];
 }
 
 // The bins the local background and its curvature are computed from, each
@@ -512,20 +553,8 @@ void CorrectCurvature(const cv::Mat1f& bins, int inner, int outer, int bin, int 
   const int small = big / 2;
   if (big < 2 || small < 1) return;
   CurvatureScratch& cs = *scratch;
-  // The curvature's input: the clipped bins, also capped at the annulus
-  // mean + clip_sigma noise (the annulus of a compact source's own bins
-  // excludes it, so a source wider than a bin does not enter either) and at
-  // the mesh level + kCurvatureCeilingSpreads times the cell's spread (the
-  // core of a saturated plume, whose annulus it fills).
-  cs.curvature_input.create(bh, bw);
-  for (int by = 0; by < bh; ++by) {
-    const size_t row = static_cast<size_t>(cs.node_row[by]) * bw;
-    CapRow(bins[by], (*annulus)[by], cs.half_rows.data() + row, cs.ceiling_rows.data() + row, bw,
-           cs.curvature_input[by]);
-  }
-  const cv::Mat1f& clipped = cs.curvature_input;
   auto moment_px2 = [&](int h) { return double(bin) * bin * h * (h + 1) / 3.0; };
-  const double dm = moment_px2(big) - moment_px2(small);
+  const double inv_dm = 1.0 / (moment_px2(big) - moment_px2(small));
   const int stride = kCurvatureStrideBins;
   const int nx = (bw - 1 + stride - 1) / stride + 1, ny = (bh - 1 + stride - 1) / stride + 1;
   auto node = [&](int i, int n) { return std::min(i * stride, n - 1); };
@@ -535,33 +564,56 @@ void CorrectCurvature(const cv::Mat1f& bins, int inner, int outer, int bin, int 
   cs.vbig.resize(bw);
   cs.psmall.resize(bw + 1);
   cs.pbig.resize(bw + 1);
-  const double n_full = double(2 * big + 1) * (2 * big + 1);
-  const double n_narrow = double(2 * small + 1) * (2 * big + 1);
+  const double inv_full = 1.0 / (double(2 * big + 1) * (2 * big + 1));
+  const double inv_narrow = 1.0 / (double(2 * small + 1) * (2 * big + 1));
+  // The boxes' column sums over rows [by - h, by + h] are differences of
+  // the running column sums S(r) of rows 0..r, S(by + h) - S(by - h - 1):
+  // one pass over the rows instead of 2 big + 1 rows per node row. The S
+  // rows the node rows need (bin row by, clamped inside the frame, per
+  // node row) are kept in a ring of 2 big + 2 slots: a slot is reused only
+  // after the last node row that reads it.
+  const int ring = 2 * big + 2;
+  cs.node_by.resize(ny);
+  cs.snapshot_row.assign(bh, 0);
   for (int j = 0; j < ny; ++j) {
     const int by = std::clamp(node(j, bh), big, bh - 1 - big);
-    // Column sums over 2w+1 and 2W+1 rows, then their prefix sums along x.
-    std::fill(cs.vsmall.begin(), cs.vsmall.end(), 0.0f);
-    for (int y = by - small; y <= by + small; ++y) AddRow(clipped[y], bw, cs.vsmall.data());
-    cs.vbig = cs.vsmall;
-    for (int y = by - big; y < by - small; ++y) AddRow(clipped[y], bw, cs.vbig.data());
-    for (int y = by + small + 1; y <= by + big; ++y) AddRow(clipped[y], bw, cs.vbig.data());
-    // Running sums in registers: two independent add chains instead of a
-    // store and reload of the previous element per step.
-    double run_small = 0.0, run_big = 0.0;
-    cs.psmall[0] = cs.pbig[0] = 0.0;
-    for (int x = 0; x < bw; ++x) {
-      run_small += cs.vsmall[x];
-      run_big += cs.vbig[x];
-      cs.psmall[x + 1] = run_small;
-      cs.pbig[x + 1] = run_big;
+    cs.node_by[j] = by;
+    for (const int r : {by - big - 1, by - small - 1, by + small, by + big}) {
+      if (r >= 0) cs.snapshot_row[r] = 1;
     }
-    for (int i = 0; i < nx; ++i) {
-      const int bx = std::clamp(node(i, bw), big, bw - 1 - big);
-      const double full = (cs.pbig[bx + big + 1] - cs.pbig[bx - big]) / n_full;
-      const double narrow_x = (cs.pbig[bx + small + 1] - cs.pbig[bx - small]) / n_narrow;
-      const double narrow_y = (cs.psmall[bx + big + 1] - cs.psmall[bx - big]) / n_narrow;
-      cs.grid_xx[j * nx + i] = static_cast<float>((full - narrow_x) / dm);
-      cs.grid_yy[j * nx + i] = static_cast<float>((full - narrow_y) / dm);
+  }
+  cs.column_sums.assign(bw, 0.0);
+  cs.snapshots.resize(static_cast<size_t>(ring) * bw);
+  auto snapshot = [&](int r) -> const double* {
+    return r < 0 ? nullptr : cs.snapshots.data() + static_cast<size_t>(r % ring) * bw;
+  };
+  // The curvature's input: the clipped bins, also capped at the annulus
+  // mean + clip_sigma noise (the annulus of a compact source's own bins
+  // excludes it, so a source wider than a bin does not enter either) and at
+  // the mesh level + kCurvatureCeilingSpreads times the cell's spread (the
+  // core of a saturated plume, whose annulus it fills).
+  int next = 0;  // the next node row
+  for (int y = 0; y < bh && next < ny; ++y) {
+    const size_t row = static_cast<size_t>(cs.node_row[y]) * bw;
+    AddCappedRow(bins[y], (*annulus)[y], cs.half_rows.data() + row, cs.ceiling_rows.data() + row,
+                 bw, cs.column_sums.data());
+    if (cs.snapshot_row[y]) {
+      std::copy(cs.column_sums.begin(), cs.column_sums.end(),
+                cs.snapshots.begin() + static_cast<std::ptrdiff_t>(y % ring) * bw);
+    }
+    for (; next < ny && cs.node_by[next] + big == y; ++next) {
+      const int by = cs.node_by[next];
+      SubtractRows(snapshot(by + small), snapshot(by - small - 1), bw, cs.vsmall.data());
+      SubtractRows(snapshot(by + big), snapshot(by - big - 1), bw, cs.vbig.data());
+      PrefixSums2(cs.vsmall.data(), cs.vbig.data(), bw, cs.psmall.data(), cs.pbig.data());
+      for (int i = 0; i < nx; ++i) {
+        const int bx = std::clamp(node(i, bw), big, bw - 1 - big);
+        const double full = (cs.pbig[bx + big + 1] - cs.pbig[bx - big]) * inv_full;
+        const double narrow_x = (cs.pbig[bx + small + 1] - cs.pbig[bx - small]) * inv_narrow;
+        const double narrow_y = (cs.psmall[bx + big + 1] - cs.psmall[bx - big]) * inv_narrow;
+        cs.grid_xx[next * nx + i] = static_cast<float>((full - narrow_x) * inv_dm);
+        cs.grid_yy[next * nx + i] = static_cast<float>((full - narrow_y) * inv_dm);
+      }
     }
   }
   std::vector<float>* grid_xx = &cs.grid_xx;
