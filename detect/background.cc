@@ -511,30 +511,32 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
       const int y0 = mesh->edge_y_px_[j], y1 = mesh->edge_y_px_[j + 1];
       const int step = options.sample_step_px;
       double sigma = spread * bin_px;  // fallback: the spread of the bin means
-      if (x1 - x0 >= 2) {
-        differences.clear();
-        const int rows = std::max(1, (y1 - y0) / step);
-        for (int a = 0; a < grid; ++a) {
-          const int y = y0 + std::min(rows - 1, (2 * a + 1) * rows / (2 * grid)) * step;
-          for (int b = 0; b < grid; ++b) {
-            const int x = x0 + (2 * b + 1) * (x1 - x0 - 1) / (2 * grid);
-            differences.push_back(static_cast<float>(frame(y, x + 1)) -
-                                  static_cast<float>(frame(y, x)));
-          }
-        }
-        double d_start, d_scale, d_mean, d_sigma;
-        MedianAndScale(&differences, &d_start, &d_scale);
+      int sampled_rows = 0;
+      for (int y = y0 + step / 2; y < y1; y += step) ++sampled_rows;
+      if (x1 - x0 >= 2 && sampled_rows > 0) {
         // One allocation for the cell's differences (resize only grows; the
         // values are written, not value-initialized, once it has grown).
-        int sampled_rows = 0;
-        for (int y = y0 + step / 2; y < y1; y += step) ++sampled_rows;
-        const size_t needed = static_cast<size_t>(sampled_rows) * (x1 - x0 - 1);
+        const int row_length = x1 - x0 - 1;
+        const size_t needed = static_cast<size_t>(sampled_rows) * row_length;
         if (values.size() < needed) values.resize(needed);
         size_t at = 0;
         for (int y = y0 + step / 2; y < y1; y += step) {
           PixelDifferences(frame[y] + x0, x1 - x0, values.data() + at);
-          at += x1 - x0 - 1;
+          at += row_length;
         }
+        // The median and MAD of an evenly spread subset of them start the
+        // clipping (taken from the differences: the frame's pixels are read
+        // once).
+        differences.clear();
+        for (int a = 0; a < grid; ++a) {
+          const int m = std::min(sampled_rows - 1, (2 * a + 1) * sampled_rows / (2 * grid));
+          for (int b = 0; b < grid; ++b) {
+            differences.push_back(values[static_cast<size_t>(m) * row_length +
+                                         (2 * b + 1) * row_length / (2 * grid)]);
+          }
+        }
+        double d_start, d_scale, d_mean, d_sigma;
+        MedianAndScale(&differences, &d_start, &d_scale);
         // One row of them: a cell's rows of 63 differences would leave a
         // scalar tail each.
         const int n_values = static_cast<int>(needed);

@@ -242,12 +242,15 @@ TEST(EstimateBackground, FastMeshMatchesTheReferenceStatistics) {
       const int bx0 = x0 / 2, bx1 = x1 / 2, by0 = y0 / 2, by1 = y1 / 2;
       for (int by = by0; by < by1; ++by)
         for (int bx = bx0; bx < bx1; ++bx) bins.push_back(bin_at(bx, by));
-      const int rows = (y1 - y0) / o.sample_step_px;
+      // The noise's start subset lies on the sampled rows.
+      int rows = 0;
+      for (int y = y0 + o.sample_step_px / 2; y < y1; y += o.sample_step_px) ++rows;
       for (int a = 0; a < 7; ++a) {
         for (int b = 0; b < 7; ++b) {
           bin_start.push_back(bin_at(bx0 + (2 * b + 1) * (bx1 - bx0) / 14,
                                      by0 + (2 * a + 1) * (by1 - by0) / 14));
-          const int y = y0 + std::min(rows - 1, (2 * a + 1) * rows / 14) * o.sample_step_px;
+          const int y = y0 + o.sample_step_px / 2 +
+                        std::min(rows - 1, (2 * a + 1) * rows / 14) * o.sample_step_px;
           const int x = x0 + (2 * b + 1) * (x1 - x0 - 1) / 14;
           diff_start.push_back(double(frame(y, x + 1)) - frame(y, x));
         }
