@@ -907,14 +907,19 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     mask_.setTo(0);
     mask_dirty_.assign(height, 0);
   }
-  // The SNR rows the later steps read (the calibration's sample rows and the
-  // rows that may hold a hit) are kept; the others are overwritten.
+  // The SNR rows the later steps read are kept in slots of a pool: the rows
+  // that may hold a hit to the end, the calibration's sample rows until their
+  // row of mesh cells is calibrated (then their slots serve the next rows,
+  // still in cache); the others are overwritten by the next row.
   snr_pool_.resize(static_cast<size_t>(height + 1) * width);
+  free_slots_.clear();
+  for (int k = height; k >= 0; --k) free_slots_.push_back(snr_pool_.data() + static_cast<size_t>(k) * width);
   snr_rows_.assign(height, nullptr);
   row_max_snr_.assign(height, -std::numeric_limits<float>::infinity());
   row_hit_.assign(height, 0);
   MarkSampleRows(height);
-  float* free_row = snr_pool_.data();
+  calibration_.assign(static_cast<size_t>(mesh_.cells_x()) * mesh_.cells_y(), 1.0f);
+  int calibrated_rows = 0;  // rows of mesh cells done
 
   const float scale = static_cast<float>(kernel_sum);
   const float inv_norm = static_cast<float>(1.0 / norm);
@@ -1004,22 +1009,35 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     const float highest = SnrRow(column_out_.data(), b0, b1, fy,
                                  inverse_noise_rows_.data() + static_cast<size_t>(my0) * width,
                                  inverse_noise_rows_.data() + static_cast<size_t>(my1) * width, mfy,
-                                 inverse_inflation, width, scale, free_row);
+                                 inverse_inflation, width, scale, free_slots_.back());
     row_max_snr_[y] = highest;
     // The calibration scales the threshold by >= 1: a row whose largest
     // SNR is below threshold_snr holds no hit.
     if (sample_row_[y] || highest > thr) {
-      snr_rows_[y] = free_row;
-      free_row += width;
+      snr_rows_[y] = free_slots_.back();
+      free_slots_.pop_back();
+    }
+    // A row of mesh cells complete: its calibration, then the slots of its
+    // sample rows that hold no hit are free.
+    const std::vector<int>& ey = mesh_.edge_y_px();
+    if (y + 1 == ey[calibrated_rows + 1]) {
+      CalibrateCellRow(calibrated_rows);
+      for (int q = ey[calibrated_rows]; q <= y; ++q) {
+        if (snr_rows_[q] != nullptr && !(row_max_snr_[q] > thr)) {
+          free_slots_.push_back(snr_rows_[q]);
+          snr_rows_[q] = nullptr;
+        }
+      }
+      ++calibrated_rows;
     }
   }
 
   lap(&stage_times_.filter_rows_ms);
-  // Calibration: the model SNR's actual spread in each mesh cell (robust,
-  // on every sample_step_px-th row). Clutter the annulus does not cancel
-  // and noise the pixel model misses show up here; the threshold is scaled
-  // by max(1, spread), so it stays threshold_snr sigma of the real field.
-  CalibrateSnr();
+  // The calibration (CalibrateCellRow) median-filtered over the mesh.
+  if (options_.calibrate_snr) {
+    MedianFilterGrid(&calibration_, mesh_.cells_x(), mesh_.cells_y(),
+                     options_.background.median_filter_cells, &median_scratch_);
+  }
   for (int y = 0; y < height; ++y) {
     if (row_max_snr_[y] > thr) {
       InterpolateRow(mesh_, calibration_, y, width, calibration_row_.data());
@@ -1043,39 +1061,34 @@ void CentroidDetector::MarkSampleRows(int height) {
   }
 }
 
-void CentroidDetector::CalibrateSnr() {
-  const int nx = mesh_.cells_x(), ny = mesh_.cells_y();
-  calibration_.assign(static_cast<size_t>(nx) * ny, 1.0f);
+void CentroidDetector::CalibrateCellRow(int j) {
   if (!options_.calibrate_snr) return;
+  const int nx = mesh_.cells_x();
   const int step = options_.background.sample_step_px;
   const std::vector<int>& ex = mesh_.edge_x_px();
   const std::vector<int>& ey = mesh_.edge_y_px();
   const double clip = options_.background.clip_sigma;
   const double ratio = TruncatedGaussianStdRatio(clip);
   std::vector<const float*>& cell_rows = calibration_rows_;
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      // The cell's sampled SNR rows, read where they lie, in clipped passes.
-      cell_rows.clear();
-      for (int y = ey[j] + step / 2; y < ey[j + 1]; y += step) cell_rows.push_back(snr_rows_[y] + ex[i]);
-      const int n_rows = static_cast<int>(cell_rows.size());
-      // Start at the model's unit spread, then clip (sources fall out).
-      double scale = 1.0, mean = 0.0;
-      for (int pass = 0; pass <= options_.background.clip_iterations; ++pass) {
-        ClipSums sums;
-        const float centre = static_cast<float>(mean);
-        AccumulateClipped(cell_rows.data(), n_rows, ex[i + 1] - ex[i], centre,
-                          static_cast<float>(clip * scale), &sums);
-        if (sums.count < 2.0) break;
-        const double offset = sums.sum / sums.count;
-        mean = centre + offset;
-        scale = std::sqrt(std::max(0.0, sums.sum2 / sums.count - offset * offset)) / ratio;
-      }
-      calibration_[static_cast<size_t>(j) * nx + i] = static_cast<float>(std::max(1.0, scale));
+  for (int i = 0; i < nx; ++i) {
+    // The cell's sampled SNR rows, read where they lie, in clipped passes.
+    cell_rows.clear();
+    for (int y = ey[j] + step / 2; y < ey[j + 1]; y += step) cell_rows.push_back(snr_rows_[y] + ex[i]);
+    const int n_rows = static_cast<int>(cell_rows.size());
+    // Start at the model's unit spread, then clip (sources fall out).
+    double scale = 1.0, mean = 0.0;
+    for (int pass = 0; pass <= options_.background.clip_iterations; ++pass) {
+      ClipSums sums;
+      const float centre = static_cast<float>(mean);
+      AccumulateClipped(cell_rows.data(), n_rows, ex[i + 1] - ex[i], centre,
+                        static_cast<float>(clip * scale), &sums);
+      if (sums.count < 2.0) break;
+      const double offset = sums.sum / sums.count;
+      mean = centre + offset;
+      scale = std::sqrt(std::max(0.0, sums.sum2 / sums.count - offset * offset)) / ratio;
     }
+    calibration_[static_cast<size_t>(j) * nx + i] = static_cast<float>(std::max(1.0, scale));
   }
-  MedianFilterGrid(&calibration_, nx, ny, options_.background.median_filter_cells,
-                   &median_scratch_);
 }
 
 void CentroidDetector::FindPeaks() {

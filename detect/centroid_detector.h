@@ -204,7 +204,12 @@ class CentroidDetector {
   };
   void MatchedFilterAndThreshold(const cv::Mat1w& frame, double sigma_px);
   void FindPeaks();
-  void CalibrateSnr();
+  // Calibration of the threshold in mesh cell row j, once its sample rows
+  // are filtered: the model SNR's actual spread in each cell (robust, on
+  // every sample_step_px-th row). Clutter the annulus does not cancel and
+  // noise the pixel model misses show up here; the threshold is scaled by
+  // max(1, spread), so it stays threshold_snr sigma of the real field.
+  void CalibrateCellRow(int j);
   void MarkSampleRows(int height);
   bool Measure(const cv::Mat1w& frame, const FrameInfo& info, const Peak& peak,
                Detection* detection);
@@ -224,10 +229,12 @@ class CentroidDetector {
   BackgroundMesh mesh_;
   std::vector<float> kernel_;      // 1-D matched filter taps
   cv::Mat1b mask_;                 // threshold mask
-  // Filtered SNR (model units) of the rows that were kept (calibration
-  // sample rows and rows above the threshold), nullptr for the others.
+  // Filtered SNR (model units) of the rows above the threshold (and of the
+  // calibration's sample rows until their cell row is calibrated), nullptr
+  // for the others.
   std::vector<float*> snr_rows_;
   std::vector<float> snr_pool_;
+  std::vector<float*> free_slots_;  // slots of snr_pool_ not holding a kept row
   std::vector<float> row_max_snr_;
   std::vector<unsigned char> sample_row_;
   std::vector<unsigned char> mask_dirty_;  // mask row holds a set pixel
@@ -237,8 +244,8 @@ class CentroidDetector {
   std::vector<float> calibration_row_;
   std::vector<float> calibration_;  // per mesh cell, >= 1
   std::vector<float> interior_inverse_inflation_;
-  std::vector<const float*> calibration_rows_;  // a cell's sampled SNR rows (CalibrateSnr)
-  std::vector<float> median_scratch_;           // MedianFilterGrid's (CalibrateSnr)
+  std::vector<const float*> calibration_rows_;  // a cell's sampled SNR rows (CalibrateCellRow)
+  std::vector<float> median_scratch_;           // MedianFilterGrid's (the calibration)
   std::vector<const float*> rows_;
   std::unique_ptr<CurvatureScratch> curvature_;
   std::vector<float> inflation_row_, bin_rows_, inverse_noise_rows_, bin_scratch_;
