@@ -74,9 +74,10 @@ void CheckRange(const char* name, double value, double min, double max) {
 // The symmetric filter taps are half = (k[r], k[r+1], ..., k[2r]) (centre
 // first); a radius known at compile time lets the compiler keep all taps in
 // registers and vectorize over x.
-// The row filter runs on a float copy of the row padded with R copies of
-// its end pixels on each side (edge pixels repeated), so the taps need no
-// clamps and each pixel is converted once.
+// The column filter runs first, on the frame's 16-bit rows (the pairs of
+// symmetric taps added as integers, exact, then converted once); the row
+// filter then runs on its output padded with R copies of its end values on
+// each side (the frame's edge pixels repeated), so the taps need no clamps.
 template <int R>
 __attribute__((always_inline)) inline void RowFilterFixed(const float* __restrict padded,
                                                           int width, const float* half,
@@ -89,18 +90,28 @@ __attribute__((always_inline)) inline void RowFilterFixed(const float* __restric
   }
 }
 
-IRTRACK_VECTOR_CLONES void PadRow(const std::uint16_t* in, int width, int pad, float* out) {
-  for (int j = 0; j < pad; ++j) out[j] = static_cast<float>(in[0]);
-  for (int x = 0; x < width; ++x) out[pad + x] = static_cast<float>(in[x]);
-  for (int j = 0; j < pad; ++j) out[pad + width + j] = static_cast<float>(in[width - 1]);
+template <int R>
+__attribute__((always_inline)) inline void ColumnFilterU16Fixed(const std::uint16_t* const* rows,
+                                                                int width, const float* half,
+                                                                float* __restrict out) {
+  for (int x = 0; x < width; ++x) {
+    float acc = half[0] * static_cast<float>(rows[R][x]);
+    for (int j = 1; j <= R; ++j) {
+      acc += half[j] * static_cast<float>(static_cast<int>(rows[R - j][x]) + static_cast<int>(rows[R + j][x]));
+    }
+    out[x] = acc;
+  }
 }
 
-template <int R>
-__attribute__((always_inline)) inline void ColumnFilterFixed(const float* const* rows, int width,
-                                                             const float* half, float* out) {
+__attribute__((always_inline)) inline void ColumnFilterU16Any(const std::uint16_t* const* rows,
+                                                              int width, const float* half,
+                                                              int radius, float* __restrict out) {
   for (int x = 0; x < width; ++x) {
-    float acc = half[0] * rows[R][x];
-    for (int j = 1; j <= R; ++j) acc += half[j] * (rows[R - j][x] + rows[R + j][x]);
+    float acc = half[0] * static_cast<float>(rows[radius][x]);
+    for (int j = 1; j <= radius; ++j) {
+      acc += half[j] * static_cast<float>(static_cast<int>(rows[radius - j][x]) +
+                                          static_cast<int>(rows[radius + j][x]));
+    }
     out[x] = acc;
   }
 }
@@ -113,16 +124,6 @@ __attribute__((always_inline)) inline void RowFilterAny(const float* padded, int
   for (int x = 0; x < width; ++x) {
     float acc = half[0] * in[x];
     for (int j = 1; j <= radius; ++j) acc += half[j] * (in[x - j] + in[x + j]);
-    out[x] = acc;
-  }
-}
-
-__attribute__((always_inline)) inline void ColumnFilterAny(const float* const* rows, int width,
-                                                           const float* half, int radius,
-                                                           float* out) {
-  for (int x = 0; x < width; ++x) {
-    float acc = half[0] * rows[radius][x];
-    for (int j = 1; j <= radius; ++j) acc += half[j] * (rows[radius - j][x] + rows[radius + j][x]);
     out[x] = acc;
   }
 }
@@ -140,16 +141,16 @@ IRTRACK_VECTOR_CLONES void RowFilter(const float* in, int width, const float* ha
   }
 }
 
-IRTRACK_VECTOR_CLONES void ColumnFilter(const float* const* rows, int width, const float* half,
-                                        int radius, float* out) {
+IRTRACK_VECTOR_CLONES void ColumnFilterU16(const std::uint16_t* const* rows, int width,
+                                           const float* half, int radius, float* out) {
   switch (radius) {
-    case 1: return ColumnFilterFixed<1>(rows, width, half, out);
-    case 2: return ColumnFilterFixed<2>(rows, width, half, out);
-    case 3: return ColumnFilterFixed<3>(rows, width, half, out);
-    case 4: return ColumnFilterFixed<4>(rows, width, half, out);
-    case 5: return ColumnFilterFixed<5>(rows, width, half, out);
-    case 6: return ColumnFilterFixed<6>(rows, width, half, out);
-    default: return ColumnFilterAny(rows, width, half, radius, out);
+    case 1: return ColumnFilterU16Fixed<1>(rows, width, half, out);
+    case 2: return ColumnFilterU16Fixed<2>(rows, width, half, out);
+    case 3: return ColumnFilterU16Fixed<3>(rows, width, half, out);
+    case 4: return ColumnFilterU16Fixed<4>(rows, width, half, out);
+    case 5: return ColumnFilterU16Fixed<5>(rows, width, half, out);
+    case 6: return ColumnFilterU16Fixed<6>(rows, width, half, out);
+    default: return ColumnFilterU16Any(rows, width, half, radius, out);
   }
 }
 
@@ -897,7 +898,6 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   annulus_outer_bins_ = outer;
 
   lap(&stage_times_.local_background_ms);
-  ring_.resize(static_cast<size_t>(taps) * width);
   column_out_.resize(width);
   padded_row_.resize(width + 2 * static_cast<size_t>(radius));
   inflation_row_.resize(width);
@@ -924,7 +924,6 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   const float scale = static_cast<float>(kernel_sum);
   const float inv_norm = static_cast<float>(1.0 / norm);
   const double bin_centre0 = 0.5 * (bin - 1);  // centre of bin 0 [px]
-  auto slot = [&](int q) { return static_cast<size_t>(q % taps) * width; };
   // Mesh noise rows interpolated along x, once per frame, inverted (and
   // divided by the filter's norm).
   inverse_noise_rows_.resize(static_cast<size_t>(mesh_.cells_y()) * width);
@@ -973,21 +972,21 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     }
     return row;
   };
-  rows_.resize(taps);
   const float thr = static_cast<float>(options_.threshold_snr);
-  int filtered_through = -1;
+  frame_rows_.resize(taps);
   for (int y = 0; y < height; ++y) {
-    const int need = std::min(height - 1, y + radius);
-    while (filtered_through < need) {
-      ++filtered_through;
-      PadRow(frame[filtered_through], width, radius, padded_row_.data());
-      RowFilter(padded_row_.data(), width, kernel_.data() + radius, radius,
-                ring_.data() + slot(filtered_through));
+    // The column filter on the frame's rows (the taps' rows, clamped at the
+    // top and bottom), then the row filter on its output, padded with its
+    // end values: the frame's pixels are converted in the column filter, and
+    // no ring of filtered rows passes through the caches.
+    for (int j = 0; j < taps; ++j) frame_rows_[j] = frame[std::clamp(y + j - radius, 0, height - 1)];
+    float* padded = padded_row_.data();
+    ColumnFilterU16(frame_rows_.data(), width, kernel_.data() + radius, radius, padded + radius);
+    for (int j = 0; j < radius; ++j) {
+      padded[j] = padded[radius];
+      padded[radius + width + j] = padded[radius + width - 1];
     }
-    for (int j = 0; j < taps; ++j) {
-      rows_[j] = ring_.data() + slot(std::clamp(y + j - radius, 0, height - 1));
-    }
-    ColumnFilter(rows_.data(), width, kernel_.data() + radius, radius, column_out_.data());
+    RowFilter(padded, width, kernel_.data() + radius, radius, column_out_.data());
     // Background and noise rows: linear in y between rows of nodes that
     // were interpolated in x once (two cached bin rows, all mesh rows).
     const double fy_bins = (y - bin_centre0) / bin;

@@ -20,9 +20,10 @@
 //     snr = (k' * d) / (N sqrt(sum k'^2)). For a source centred on a pixel
 //     this is within a few % of the SNR of the optimal flux estimate; on a
 //     pixel corner it loses up to ~25 % at sigma 0.5 px, less at larger
-//     sigma, hence threshold_snr below min_snr. The filter, the threshold and
-//     the mask are one pass over the frame (rows in a ring buffer) that
-//     writes the SNR image; its measured spread per mesh cell (robust, >= 1)
+//     sigma, hence threshold_snr below min_snr. The filter (columns on the
+//     frame's rows, then the row) and the SNR are one pass over the frame,
+//     row by row; the SNR's measured spread per mesh cell (robust, >= 1,
+//     on every sample_step_px-th row, as soon as a row of cells is done)
 //     then scales the threshold (calibrate_snr), so clutter the annulus
 //     leaves and noise the pixel model misses do not become detections.
 //  3. Connected components (cv::connectedComponents, 8-connected) of the
@@ -239,14 +240,13 @@ class CentroidDetector {
   std::vector<unsigned char> sample_row_;
   std::vector<unsigned char> mask_dirty_;  // mask row holds a set pixel
   std::vector<unsigned char> row_hit_;
-  std::vector<float> ring_;        // row-filtered rows, (2r+1) x width
   std::vector<float> column_out_, padded_row_;
   std::vector<float> calibration_row_;
   std::vector<float> calibration_;  // per mesh cell, >= 1
   std::vector<float> interior_inverse_inflation_;
   std::vector<const float*> calibration_rows_;  // a cell's sampled SNR rows (CalibrateCellRow)
   std::vector<float> median_scratch_;           // MedianFilterGrid's (the calibration)
-  std::vector<const float*> rows_;
+  std::vector<const std::uint16_t*> frame_rows_;  // the column filter's taps
   std::unique_ptr<CurvatureScratch> curvature_;
   std::vector<float> inflation_row_, bin_rows_, inverse_noise_rows_, bin_scratch_;
   cv::Mat1f bin_means_, annulus_;
