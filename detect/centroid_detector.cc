@@ -79,18 +79,6 @@ void CheckRange(const char* name, double value, double min, double max) {
 // filter then runs on its output padded with R copies of its end values on
 // each side (the frame's edge pixels repeated), so the taps need no clamps.
 template <int R>
-__attribute__((always_inline)) inline void RowFilterFixed(const float* __restrict padded,
-                                                          int width, const float* half,
-                                                          float* __restrict out) {
-  const float* in = padded + R;
-  for (int x = 0; x < width; ++x) {
-    float acc = half[0] * in[x];
-    for (int j = 1; j <= R; ++j) acc += half[j] * (in[x - j] + in[x + j]);
-    out[x] = acc;
-  }
-}
-
-template <int R>
 __attribute__((always_inline)) inline void ColumnFilterU16Fixed(const std::uint16_t* const* rows,
                                                                 int width, const float* half,
                                                                 float* __restrict out) {
@@ -113,31 +101,6 @@ __attribute__((always_inline)) inline void ColumnFilterU16Any(const std::uint16_
                                           static_cast<int>(rows[radius + j][x]));
     }
     out[x] = acc;
-  }
-}
-
-// Any radius (beyond the unrolled ones).
-__attribute__((always_inline)) inline void RowFilterAny(const float* padded, int width,
-                                                        const float* half, int radius,
-                                                        float* out) {
-  const float* in = padded + radius;
-  for (int x = 0; x < width; ++x) {
-    float acc = half[0] * in[x];
-    for (int j = 1; j <= radius; ++j) acc += half[j] * (in[x - j] + in[x + j]);
-    out[x] = acc;
-  }
-}
-
-IRTRACK_VECTOR_CLONES void RowFilter(const float* in, int width, const float* half, int radius,
-                                     float* out) {
-  switch (radius) {
-    case 1: return RowFilterFixed<1>(in, width, half, out);
-    case 2: return RowFilterFixed<2>(in, width, half, out);
-    case 3: return RowFilterFixed<3>(in, width, half, out);
-    case 4: return RowFilterFixed<4>(in, width, half, out);
-    case 5: return RowFilterFixed<5>(in, width, half, out);
-    case 6: return RowFilterFixed<6>(in, width, half, out);
-    default: return RowFilterAny(in, width, half, radius, out);
   }
 }
 
@@ -793,30 +756,59 @@ IRTRACK_VECTOR_CLONES void ReciprocalRow(float* row, int n, float numerator) {
   for (int x = 0; x < n; ++x) row[x] = numerator / row[x];
 }
 
-// One row of the filtered SNR, fused: the local background and the inverse
-// noise (1 / (norm * noise), interpolated in x at the mesh's node rows) are
-// linear in y between two pre-interpolated rows, the noise is inflated near
-// the edges (inverse_inflation = 1 / inflation), and
+// One row of the filtered SNR, fused: the row filter on the column filter's
+// output (padded by R), the local background and the inverse noise
+// (1 / (norm * noise), interpolated in x at the mesh's node rows) linear in
+// y between two pre-interpolated rows, the noise inflated near the edges
+// (inverse_inflation = 1 / inflation), and
 //   snr = (filtered - scale * background) * inverse_noise * inverse_inflation.
 // No division per pixel (it bounded the row at one per 5 cycles); the
 // inverse noise is linear in y instead of the noise, which differs by
 // f (1 - f) (dn / n)^2 between node rows: ~1e-4 for a 2 % step of the mesh.
 // Returns the row's largest SNR (a row below the threshold cannot hold a hit).
-IRTRACK_VECTOR_CLONES float SnrRow(const float* filtered, const float* b0, const float* b1,
-                                   float fb, const float* q0, const float* q1, float fq,
-                                   const float* inverse_inflation, int width, float scale,
-                                   float* snr) {
-  const float gb = 1.0f - fb, gq = 1.0f - fq;
+struct SnrRowInputs {
+  const float *b0, *b1;  // background rows, weights 1 - fb and fb
+  float fb;
+  const float *q0, *q1;  // inverse noise rows, weights 1 - fq and fq
+  float fq;
+  const float* inverse_inflation;
+  float scale;  // sum of the 2-D kernel
+};
+
+template <int R>
+__attribute__((always_inline)) inline float FilteredSnrRowFixed(const float* __restrict padded,
+                                                                const float* half, int radius,
+                                                                const SnrRowInputs& in, int width,
+                                                                float* __restrict snr) {
+  const int r = R > 0 ? R : radius;
+  const float gb = 1.0f - in.fb, gq = 1.0f - in.fq;
+  const float *b0 = in.b0, *b1 = in.b1, *q0 = in.q0, *q1 = in.q1, *inflation = in.inverse_inflation;
+  const float* row = padded + r;
   float highest = -std::numeric_limits<float>::infinity();
 #pragma omp simd reduction(max : highest)
   for (int x = 0; x < width; ++x) {
-    const float background = gb * b0[x] + fb * b1[x];
-    const float inverse_noise = (gq * q0[x] + fq * q1[x]) * inverse_inflation[x];
-    const float v = (filtered[x] - scale * background) * inverse_noise;
+    float filtered = half[0] * row[x];
+    for (int j = 1; j <= r; ++j) filtered += half[j] * (row[x - j] + row[x + j]);
+    const float background = gb * b0[x] + in.fb * b1[x];
+    const float inverse_noise = (gq * q0[x] + in.fq * q1[x]) * inflation[x];
+    const float v = (filtered - in.scale * background) * inverse_noise;
     snr[x] = v;
     highest = std::max(highest, v);
   }
   return highest;
+}
+
+IRTRACK_VECTOR_CLONES float FilteredSnrRow(const float* padded, const float* half, int radius,
+                                           const SnrRowInputs& in, int width, float* snr) {
+  switch (radius) {
+    case 1: return FilteredSnrRowFixed<1>(padded, half, radius, in, width, snr);
+    case 2: return FilteredSnrRowFixed<2>(padded, half, radius, in, width, snr);
+    case 3: return FilteredSnrRowFixed<3>(padded, half, radius, in, width, snr);
+    case 4: return FilteredSnrRowFixed<4>(padded, half, radius, in, width, snr);
+    case 5: return FilteredSnrRowFixed<5>(padded, half, radius, in, width, snr);
+    case 6: return FilteredSnrRowFixed<6>(padded, half, radius, in, width, snr);
+    default: return FilteredSnrRowFixed<0>(padded, half, radius, in, width, snr);  // any radius
+  }
 }
 
 }  // namespace
@@ -898,7 +890,6 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   annulus_outer_bins_ = outer;
 
   lap(&stage_times_.local_background_ms);
-  column_out_.resize(width);
   padded_row_.resize(width + 2 * static_cast<size_t>(radius));
   inflation_row_.resize(width);
   calibration_row_.resize(width);
@@ -976,9 +967,9 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   frame_rows_.resize(taps);
   for (int y = 0; y < height; ++y) {
     // The column filter on the frame's rows (the taps' rows, clamped at the
-    // top and bottom), then the row filter on its output, padded with its
-    // end values: the frame's pixels are converted in the column filter, and
-    // no ring of filtered rows passes through the caches.
+    // top and bottom), padded with its end values for the row filter
+    // (FilteredSnrRow): the frame's pixels are converted in the column
+    // filter, and no ring of filtered rows passes through the caches.
     for (int j = 0; j < taps; ++j) frame_rows_[j] = frame[std::clamp(y + j - radius, 0, height - 1)];
     float* padded = padded_row_.data();
     ColumnFilterU16(frame_rows_.data(), width, kernel_.data() + radius, radius, padded + radius);
@@ -986,7 +977,6 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
       padded[j] = padded[radius];
       padded[radius + width + j] = padded[radius + width - 1];
     }
-    RowFilter(padded, width, kernel_.data() + radius, radius, column_out_.data());
     // Background and noise rows: linear in y between rows of nodes that
     // were interpolated in x once (two cached bin rows, all mesh rows).
     const double fy_bins = (y - bin_centre0) / bin;
@@ -1005,10 +995,12 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     }
     const float* b0 = cached_bin_row(by0);
     const float* b1 = cached_bin_row(by1);
-    const float highest = SnrRow(column_out_.data(), b0, b1, fy,
-                                 inverse_noise_rows_.data() + static_cast<size_t>(my0) * width,
-                                 inverse_noise_rows_.data() + static_cast<size_t>(my1) * width, mfy,
-                                 inverse_inflation, width, scale, free_slots_.back());
+    const SnrRowInputs inputs{b0, b1, fy,
+                              inverse_noise_rows_.data() + static_cast<size_t>(my0) * width,
+                              inverse_noise_rows_.data() + static_cast<size_t>(my1) * width, mfy,
+                              inverse_inflation, scale};
+    const float highest = FilteredSnrRow(padded, kernel_.data() + radius, radius, inputs, width,
+                                         free_slots_.back());
     row_max_snr_[y] = highest;
     // The calibration scales the threshold by >= 1: a row whose largest
     // SNR is below threshold_snr holds no hit.

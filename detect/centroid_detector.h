@@ -240,7 +240,7 @@ class CentroidDetector {
   std::vector<unsigned char> sample_row_;
   std::vector<unsigned char> mask_dirty_;  // mask row holds a set pixel
   std::vector<unsigned char> row_hit_;
-  std::vector<float> column_out_, padded_row_;
+  std::vector<float> padded_row_;  // the column filter's output, padded for the row filter
   std::vector<float> calibration_row_;
   std::vector<float> calibration_;  // per mesh cell, >= 1
   std::vector<float> interior_inverse_inflation_;
