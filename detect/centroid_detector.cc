@@ -327,6 +327,9 @@ double RingMomentPx2(int h, int i, int hy, int iy, int bin) {
 // centre is clamped, so near the edges the curvature is the one a few bins
 // in).
 constexpr int kCurvatureStrideBins = 4;
+// How far ahead of the matched filter's newest row the frame is prefetched
+// (rows; 1, 2 and 8 gained less in interleaved runs).
+constexpr int kFramePrefetchRows = 4;
 // The curvature's input is capped at the mesh level + this many times the
 // cell's spread of bin means (noise and clutter): far above any clutter of
 // the cell, far below a saturated plume.
@@ -971,6 +974,13 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     // (FilteredSnrRow): the frame's pixels are converted in the column
     // filter, and no ring of filtered rows passes through the caches.
     for (int j = 0; j < taps; ++j) frame_rows_[j] = frame[std::clamp(y + j - radius, 0, height - 1)];
+    // The frame row kFramePrefetchRows below the newest tap is requested
+    // now: the column filter otherwise waits on the newest row's loads
+    // (the frame is no longer in L2 since the background pass).
+    if (const int ahead = y + radius + kFramePrefetchRows; ahead < height) {
+      const char* row = reinterpret_cast<const char*>(frame[ahead]);
+      for (size_t b = 0; b < width * sizeof(std::uint16_t); b += 64) __builtin_prefetch(row + b, 0, 3);
+    }
     float* padded = padded_row_.data();
     ColumnFilterU16(frame_rows_.data(), width, kernel_.data() + radius, radius, padded + radius);
     for (int j = 0; j < radius; ++j) {
