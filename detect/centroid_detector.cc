@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <new>
 
 #include "core/config_reader.h"
 #include "core/error.h"
@@ -330,6 +331,14 @@ constexpr int kCurvatureStrideBins = 4;
 // How far ahead of the matched filter's newest row the frame is prefetched
 // (rows; 1, 2 and 8 gained less in interleaved runs).
 constexpr int kFramePrefetchRows = 4;
+// Phases [bytes past a multiple of 4 KB] of the rows FilteredSnrRow loads
+// (the SNR rows it stores are at 0; MatchedFilterAndThreshold), and the
+// span they take beyond a row's width.
+constexpr int kPaddedPhaseBytes = 256;
+constexpr int kBinRowPhaseBytes = 512;
+constexpr int kInflationPhaseBytes = 768;
+constexpr int kNoisePhaseBytes = 1280;
+constexpr int kRowPhaseSpanBytes = 1536;
 // The curvature's input is capped at the mesh level + this many times the
 // cell's spread of bin means (noise and clutter): far above any clutter of
 // the cell, far below a saturated plume.
@@ -368,7 +377,7 @@ IRTRACK_VECTOR_CLONES void SubtractRows(const double* __restrict a, const double
 // chains of additions (one chain per row waits out an addition's latency at
 // every element), then each piece is offset by the totals before it.
 constexpr int kPrefixChains = 4;
-void PrefixSums2(const double* a, const double* b, int n, double* pa, double* pb) {
+IRTRACK_VECTOR_CLONES void PrefixSums2(const double* a, const double* b, int n, double* pa, double* pb) {
   const int len = (n + kPrefixChains - 1) / kPrefixChains;
   double ra[kPrefixChains] = {}, rb[kPrefixChains] = {};
   pa[0] = pb[0] = 0.0;
@@ -893,9 +902,42 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   annulus_outer_bins_ = outer;
 
   lap(&stage_times_.local_background_ms);
-  padded_row_.resize(width + 2 * static_cast<size_t>(radius));
-  inflation_row_.resize(width);
   calibration_row_.resize(width);
+  // The rows of the pass below, each at a multiple of 4 KB plus a phase of
+  // its own. A load whose address agrees in its low 12 bits with a store
+  // still in flight waits for that store (4K aliasing); FilteredSnrRow
+  // stores its SNR row at phase 0 and loads six other rows, whose phases
+  // were whatever the allocator gave. Measured in interleaved runs, the
+  // padded row 32 B behind the SNR row's phase cost the pass 0.18 ms per
+  // frame against 256 B ahead of it. So every row it loads lies a few
+  // hundred bytes ahead of the SNR rows' phase (a load never trails a
+  // recent store in the low 12 bits).
+  const int noise_rows = mesh_.cells_y();
+  const size_t row_bytes =
+      std::max(static_cast<size_t>(width) * sizeof(float) + kRowPhaseSpanBytes,
+               (static_cast<size_t>(width) + 2 * radius) * sizeof(float) + kPaddedPhaseBytes);
+  const size_t block = (row_bytes + 4095) / 4096 * 4096 / sizeof(float);  // floats
+  enum : int { kPaddedBlock = 0, kBinRowBlocks = 1, kInflationBlocks = 5, kNoiseBlocks = 7 };
+  const size_t blocks = kNoiseBlocks + static_cast<size_t>(noise_rows) + height + 1;
+  if (row_arena_floats_ < blocks * block) {
+    row_arena_.reset(static_cast<float*>(std::aligned_alloc(4096, blocks * block * sizeof(float))));
+    if (!row_arena_) throw std::bad_alloc();
+    row_arena_floats_ = blocks * block;
+  }
+  auto row_at = [&](size_t b, int phase_bytes) {
+    return row_arena_.get() + b * block + static_cast<size_t>(phase_bytes) / sizeof(float);
+  };
+  // The padded row's phase puts padded[radius] (the row filter's centre
+  // tap at x = 0) at kPaddedPhaseBytes.
+  float* const padded_row =
+      row_at(kPaddedBlock, std::max(0, kPaddedPhaseBytes - radius * static_cast<int>(sizeof(float))));
+  float* const bin_rows[4] = {row_at(kBinRowBlocks, kBinRowPhaseBytes),
+                              row_at(kBinRowBlocks + 1, kBinRowPhaseBytes + 128),
+                              row_at(kBinRowBlocks + 2, kInflationPhaseBytes),
+                              row_at(kBinRowBlocks + 3, kInflationPhaseBytes + 128)};
+  float* const interior_inverse_inflation = row_at(kInflationBlocks, kInflationPhaseBytes + 256);
+  float* const inflation_row = row_at(kInflationBlocks + 1, kInflationPhaseBytes + 384);
+  auto inverse_noise_row = [&](int j) { return row_at(kNoiseBlocks + j, kNoisePhaseBytes); };
   if (mask_.rows != height || mask_.cols != width) {
     mask_.create(height, width);
     mask_.setTo(0);
@@ -905,9 +947,8 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   // that may hold a hit to the end, the calibration's sample rows until their
   // row of mesh cells is calibrated (then their slots serve the next rows,
   // still in cache); the others are overwritten by the next row.
-  snr_pool_.resize(static_cast<size_t>(height + 1) * width);
   free_slots_.clear();
-  for (int k = height; k >= 0; --k) free_slots_.push_back(snr_pool_.data() + static_cast<size_t>(k) * width);
+  for (int k = height; k >= 0; --k) free_slots_.push_back(row_at(kNoiseBlocks + noise_rows + k, 0));
   snr_rows_.assign(height, nullptr);
   row_max_snr_.assign(height, -std::numeric_limits<float>::infinity());
   row_hit_.assign(height, 0);
@@ -920,9 +961,8 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   const double bin_centre0 = 0.5 * (bin - 1);  // centre of bin 0 [px]
   // Mesh noise rows interpolated along x, once per frame, inverted (and
   // divided by the filter's norm).
-  inverse_noise_rows_.resize(static_cast<size_t>(mesh_.cells_y()) * width);
-  for (int j = 0; j < mesh_.cells_y(); ++j) {
-    float* row = inverse_noise_rows_.data() + static_cast<size_t>(j) * width;
+  for (int j = 0; j < noise_rows; ++j) {
+    float* row = inverse_noise_row(j);
     InterpolateRow(mesh_, mesh_.noise_dn(), static_cast<int>(mesh_.node_y_px()[j]), width, row);
     ReciprocalRow(row, width, inv_norm);
   }
@@ -940,18 +980,16 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   // Away from the top and bottom edges the inflation depends on x only
   // (AnnulusMeans): one row serves every interior pixel row.
   const int interior_lo = outer, interior_hi = annulus_.rows - 1 - outer;  // bin rows
-  interior_inverse_inflation_.resize(width);
   if (interior_lo <= interior_hi) {
-    bins_to_row(inflation_[outer], interior_inverse_inflation_.data());
-    ReciprocalRow(interior_inverse_inflation_.data(), width, 1.0f);
+    bins_to_row(inflation_[outer], interior_inverse_inflation);
+    ReciprocalRow(interior_inverse_inflation, width, 1.0f);
   }
   // Two bin rows of the local background (and of the edge inflation)
   // interpolated along x, cached.
-  bin_rows_.resize(4 * static_cast<size_t>(width));
   int cached[2] = {-1, -1};
   int cached_inflation[2] = {-1, -1};
   auto cached_bin_row = [&](int by) -> const float* {
-    float* row = bin_rows_.data() + static_cast<size_t>(by % 2) * width;
+    float* row = bin_rows[by % 2];
     if (cached[by % 2] != by) {
       bins_to_row(annulus_[by], row);
       cached[by % 2] = by;
@@ -959,7 +997,7 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     return row;
   };
   auto cached_inflation_row = [&](int by) -> const float* {
-    float* row = bin_rows_.data() + static_cast<size_t>(by % 2 + 2) * width;
+    float* row = bin_rows[by % 2 + 2];
     if (cached_inflation[by % 2] != by) {
       bins_to_row(inflation_[FittingHalfWidth(by, annulus_.rows, outer)], row);
       cached_inflation[by % 2] = by;
@@ -981,7 +1019,7 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
       const char* row = reinterpret_cast<const char*>(frame[ahead]);
       for (size_t b = 0; b < width * sizeof(std::uint16_t); b += 64) __builtin_prefetch(row + b, 0, 3);
     }
-    float* padded = padded_row_.data();
+    float* padded = padded_row;
     ColumnFilterU16(frame_rows_.data(), width, kernel_.data() + radius, radius, padded + radius);
     for (int j = 0; j < radius; ++j) {
       padded[j] = padded[radius];
@@ -996,18 +1034,17 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     int my0, my1;
     float mfy;
     BackgroundMesh::Bracket(mesh_.node_y_px(), y, &my0, &my1, &mfy);
-    const float* inverse_inflation = interior_inverse_inflation_.data();
+    const float* inverse_inflation = interior_inverse_inflation;
     if (!(by0 >= interior_lo && by1 <= interior_hi)) {
       LerpRows(cached_inflation_row(by0), cached_inflation_row(by1), fy, width,
-               inflation_row_.data());
-      ReciprocalRow(inflation_row_.data(), width, 1.0f);
-      inverse_inflation = inflation_row_.data();
+               inflation_row);
+      ReciprocalRow(inflation_row, width, 1.0f);
+      inverse_inflation = inflation_row;
     }
     const float* b0 = cached_bin_row(by0);
     const float* b1 = cached_bin_row(by1);
     const SnrRowInputs inputs{b0, b1, fy,
-                              inverse_noise_rows_.data() + static_cast<size_t>(my0) * width,
-                              inverse_noise_rows_.data() + static_cast<size_t>(my1) * width, mfy,
+                              inverse_noise_row(my0), inverse_noise_row(my1), mfy,
                               inverse_inflation, scale};
     const float highest = FilteredSnrRow(padded, kernel_.data() + radius, radius, inputs, width,
                                          free_slots_.back());

@@ -62,6 +62,7 @@
 
 #include <opencv2/core.hpp>
 #include <array>
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
@@ -234,21 +235,25 @@ class CentroidDetector {
   // calibration's sample rows until their cell row is calibrated), nullptr
   // for the others.
   std::vector<float*> snr_rows_;
-  std::vector<float> snr_pool_;
-  std::vector<float*> free_slots_;  // slots of snr_pool_ not holding a kept row
+  // The rows of the matched filter's pass, SNR slots included, 4 KB-aligned
+  // (MatchedFilterAndThreshold lays them out).
+  struct FreeDeleter {
+    void operator()(float* p) const { std::free(p); }
+  };
+  std::unique_ptr<float[], FreeDeleter> row_arena_;
+  size_t row_arena_floats_ = 0;
+  std::vector<float*> free_slots_;  // SNR slots not holding a kept row
   std::vector<float> row_max_snr_;
   std::vector<unsigned char> sample_row_;
   std::vector<unsigned char> mask_dirty_;  // mask row holds a set pixel
   std::vector<unsigned char> row_hit_;
-  std::vector<float> padded_row_;  // the column filter's output, padded for the row filter
   std::vector<float> calibration_row_;
   std::vector<float> calibration_;  // per mesh cell, >= 1
-  std::vector<float> interior_inverse_inflation_;
   std::vector<const float*> calibration_rows_;  // a cell's sampled SNR rows (CalibrateCellRow)
   std::vector<float> median_scratch_;           // MedianFilterGrid's (the calibration)
   std::vector<const std::uint16_t*> frame_rows_;  // the column filter's taps
   std::unique_ptr<CurvatureScratch> curvature_;
-  std::vector<float> inflation_row_, bin_rows_, inverse_noise_rows_, bin_scratch_;
+  std::vector<float> bin_scratch_;
   cv::Mat1f bin_means_, annulus_;
   cv::Mat1f inflation_;             // noise inflation per bin column, by vertical half-width (AnnulusMeans)
   int annulus_inner_bins_ = 0, annulus_outer_bins_ = 0;
