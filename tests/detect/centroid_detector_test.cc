@@ -204,6 +204,40 @@ TEST(CentroidDetector, NoiselessFrameIsExact) {
   }
 }
 
+// PSFs wider than the unrolled filter radii (1-6 px): sigma 2.2 px takes
+// radius 6, sigma 3 px radius 8 (the filters' generic loops). A noiseless
+// source is fitted exactly, noise alone gives no detection, and a noisy
+// source's SNR is the one it was drawn with.
+TEST(CentroidDetector, WidePsfsTakeTheGenericFilterLoops) {
+  std::mt19937_64 rng(5);
+  for (const double sigma : {2.2, 3.0}) {
+    SCOPED_TRACE(::testing::Message() << "sigma " << sigma << " px");
+    SyntheticFrameSpec spec;
+    spec.width_px = 160;
+    spec.height_px = 128;
+    spec.psf_sigma_px = sigma;
+    spec.noise = false;
+    spec.gain_e_per_dn = 1.0;
+    spec.sources = {{70.3, 60.71, 1e5}};
+    auto dets = DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {});
+    ASSERT_EQ(dets.size(), 1u);
+    EXPECT_NEAR(dets[0].pixel.x(), 70.3, 2e-3);
+    EXPECT_NEAR(dets[0].pixel.y(), 60.71, 2e-3);
+    EXPECT_NEAR(dets[0].flux_e / 1e5, 1.0, 5e-3);
+    spec = SyntheticFrameSpec{};
+    spec.width_px = 160;
+    spec.height_px = 128;
+    spec.psf_sigma_px = sigma;
+    EXPECT_TRUE(DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {}).empty());
+    spec.sources = {{70.3, 60.71, FluxForSnr(spec, 15.0)}};
+    dets = DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {});
+    ASSERT_EQ(dets.size(), 1u);
+    EXPECT_NEAR(dets[0].snr, 15.0, 3.5);  // 1 sigma of the fitted SNR
+    EXPECT_NEAR(dets[0].pixel.x(), 70.3, 0.5);
+    EXPECT_NEAR(dets[0].pixel.y(), 60.71, 0.5);
+  }
+}
+
 TEST(CentroidDetector, EmptyFrameGivesNoDetection) {
   std::mt19937_64 rng(3);
   SyntheticFrameSpec spec;
