@@ -9,6 +9,7 @@
 
 #include "core/config_reader.h"
 #include "core/error.h"
+#include "core/vector_clones.h"
 #include "detect/float_block.h"
 
 #if IRTRACK_X86_INTRINSICS
@@ -170,6 +171,11 @@ IRTRACK_VECTOR_CLONES void PixelDifferences(const std::uint16_t* row, int n, flo
     out[x] = static_cast<float>(static_cast<int>(row[x + 1]) - static_cast<int>(row[x]));
   }
 }
+
+// How far ahead [frame rows] the 2 x 2 bin means prefetch the frame (the
+// first pass over a frame that is no longer in the caches; 4 rows gained
+// as much, 16 and 32 less, in interleaved runs).
+constexpr int kBinPrefetchRows = 8;
 
 // Means of 2 x 2 blocks of two full rows: out[k] for the columns 2k, 2k + 1
 // (integer sums, exact).
@@ -408,6 +414,10 @@ void BinMeans(const cv::Mat1w& frame, int bin_px, cv::Mat1f* means, std::vector<
     for (int by = 0; by < bh; ++by) {
       const int y0 = 2 * by;
       float* out = (*means)[by];
+      if (const int ahead = y0 + kBinPrefetchRows; ahead + 1 < frame.rows) {
+        PrefetchBytes(frame[ahead], frame.cols * sizeof(std::uint16_t));
+        PrefetchBytes(frame[ahead + 1], frame.cols * sizeof(std::uint16_t));
+      }
       if (y0 + 1 < frame.rows) {
         BinPairs2(frame[y0], frame[y0 + 1], full, out);
         if (full < bw) out[full] = 0.5f * (float(frame(y0, 2 * full)) + float(frame(y0 + 1, 2 * full)));

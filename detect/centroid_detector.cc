@@ -16,6 +16,7 @@
 
 #include "core/config_reader.h"
 #include "core/error.h"
+#include "core/vector_clones.h"
 #include "detect/float_block.h"
 #include "detect/psf_model.h"
 
@@ -1016,8 +1017,7 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     // now: the column filter otherwise waits on the newest row's loads
     // (the frame is no longer in L2 since the background pass).
     if (const int ahead = y + radius + kFramePrefetchRows; ahead < height) {
-      const char* row = reinterpret_cast<const char*>(frame[ahead]);
-      for (size_t b = 0; b < width * sizeof(std::uint16_t); b += 64) __builtin_prefetch(row + b, 0, 3);
+      PrefetchBytes(frame[ahead], width * sizeof(std::uint16_t));
     }
     float* padded = padded_row;
     ColumnFilterU16(frame_rows_.data(), width, kernel_.data() + radius, radius, padded + radius);
