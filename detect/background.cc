@@ -499,6 +499,15 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
       const int bx0 = mesh->edge_x_bins_[i], bx1 = mesh->edge_x_bins_[i + 1];
       const int by0 = mesh->edge_y_bins_[j], by1 = mesh->edge_y_bins_[j + 1];
       const int cw = bx1 - bx0, ch = by1 - by0;
+      // The next cell's bins are requested now (32 rows of 128 B, apart in
+      // memory: the clipping passes over this cell otherwise start each
+      // row on a miss; -0.02 to -0.045 ms per frame in interleaved runs).
+      if (const int ni = i + 1 < nx ? i + 1 : 0, nj = i + 1 < nx ? j : j + 1; nj < ny) {
+        const int nbx0 = mesh->edge_x_bins_[ni], nbx1 = mesh->edge_x_bins_[ni + 1];
+        for (int y = mesh->edge_y_bins_[nj]; y < mesh->edge_y_bins_[nj + 1]; ++y) {
+          PrefetchBytes(bins[y] + nbx0, (nbx1 - nbx0) * sizeof(float));
+        }
+      }
       // Median and MAD of an evenly spread subset start the clipping.
       subset.clear();
       for (int a = 0; a < grid; ++a) {
