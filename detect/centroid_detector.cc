@@ -26,7 +26,7 @@ struct CurvatureScratch {
   cv::Mat1f clipped;
   std::vector<int> node_row, node_by, snapshot_row;
   std::vector<float> half_rows, ceiling_rows, lo, mid, hi, node_xx, node_yy, grid_xx, grid_yy, row_xx, row_yy;
-  std::vector<double> column_sums, snapshots, vsmall, vbig, psmall, pbig, excess;
+  std::vector<double> column_sums, snapshots, zero_row, psmall, pbig, excess;
 };
 
 namespace {
@@ -363,22 +363,15 @@ IRTRACK_VECTOR_CLONES void AddCappedRow(const float* __restrict values,
   }
 }
 
-// out = a - b, or a where b is null.
-IRTRACK_VECTOR_CLONES void SubtractRows(const double* __restrict a, const double* __restrict b,
-                                        int n, double* __restrict out) {
-  if (b == nullptr) {
-    std::copy(a, a + n, out);
-    return;
-  }
-  for (int x = 0; x < n; ++x) out[x] = a[x] - b[x];
-}
-
-// The prefix sums pa[0] = 0, pa[x + 1] = pa[x] + a[x] of a and of b. The
-// rows are cut into kPrefixChains pieces whose running sums are independent
-// chains of additions (one chain per row waits out an addition's latency at
-// every element), then each piece is offset by the totals before it.
+// The prefix sums pa[0] = 0, pa[x + 1] = pa[x] + a1[x] - a0[x] of a1 - a0
+// and likewise of b1 - b0. The rows are cut into kPrefixChains pieces whose
+// running sums are independent chains of additions (one chain per row waits
+// out an addition's latency at every element), then each piece is offset by
+// the totals before it.
 constexpr int kPrefixChains = 4;
-IRTRACK_VECTOR_CLONES void PrefixSums2(const double* a, const double* b, int n, double* pa, double* pb) {
+IRTRACK_VECTOR_CLONES void PrefixSumsOfDifferences(const double* a1, const double* a0,
+                                                   const double* b1, const double* b0, int n,
+                                                   double* pa, double* pb) {
   const int len = (n + kPrefixChains - 1) / kPrefixChains;
   double ra[kPrefixChains] = {}, rb[kPrefixChains] = {};
   pa[0] = pb[0] = 0.0;
@@ -386,8 +379,8 @@ IRTRACK_VECTOR_CLONES void PrefixSums2(const double* a, const double* b, int n, 
     for (int c = 0; c < kPrefixChains; ++c) {
       const int x = c * len + k;
       if (x >= n) continue;  // the last piece may be shorter
-      ra[c] += a[x];
-      rb[c] += b[x];
+      ra[c] += a1[x] - a0[x];
+      rb[c] += b1[x] - b0[x];
       pa[x + 1] = ra[c];
       pb[x + 1] = rb[c];
     }
@@ -537,8 +530,6 @@ void CorrectCurvature(const cv::Mat1f& bins, int inner, int outer, int bin, int 
   auto node = [&](int i, int n) { return std::min(i * stride, n - 1); };
   cs.grid_xx.resize(static_cast<size_t>(nx) * ny);
   cs.grid_yy.resize(cs.grid_xx.size());
-  cs.vsmall.resize(bw);
-  cs.vbig.resize(bw);
   cs.psmall.resize(bw + 1);
   cs.pbig.resize(bw + 1);
   const double inv_full = 1.0 / (double(2 * big + 1) * (2 * big + 1));
@@ -561,8 +552,9 @@ void CorrectCurvature(const cv::Mat1f& bins, int inner, int outer, int bin, int 
   }
   cs.column_sums.assign(bw, 0.0);
   cs.snapshots.resize(static_cast<size_t>(ring) * bw);
+  cs.zero_row.assign(bw, 0.0);  // S(-1)
   auto snapshot = [&](int r) -> const double* {
-    return r < 0 ? nullptr : cs.snapshots.data() + static_cast<size_t>(r % ring) * bw;
+    return r < 0 ? cs.zero_row.data() : cs.snapshots.data() + static_cast<size_t>(r % ring) * bw;
   };
   // The curvature's input: the clipped bins, also capped at the annulus
   // mean + clip_sigma noise (the annulus of a compact source's own bins
@@ -580,9 +572,8 @@ void CorrectCurvature(const cv::Mat1f& bins, int inner, int outer, int bin, int 
     }
     for (; next < ny && cs.node_by[next] + big == y; ++next) {
       const int by = cs.node_by[next];
-      SubtractRows(snapshot(by + small), snapshot(by - small - 1), bw, cs.vsmall.data());
-      SubtractRows(snapshot(by + big), snapshot(by - big - 1), bw, cs.vbig.data());
-      PrefixSums2(cs.vsmall.data(), cs.vbig.data(), bw, cs.psmall.data(), cs.pbig.data());
+      PrefixSumsOfDifferences(snapshot(by + small), snapshot(by - small - 1), snapshot(by + big),
+                              snapshot(by - big - 1), bw, cs.psmall.data(), cs.pbig.data());
       for (int i = 0; i < nx; ++i) {
         const int bx = std::clamp(node(i, bw), big, bw - 1 - big);
         const double full = (cs.pbig[bx + big + 1] - cs.pbig[bx - big]) * inv_full;
