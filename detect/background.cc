@@ -209,12 +209,118 @@ void ClippedStats(double centre, double scale, int iterations, double clip, doub
   *mean = centre;
 }
 
-// Median and MAD-sigma of a small buffer (overwritten).
+#if IRTRACK_X86_INTRINSICS
+#pragma GCC diagnostic push
+// GCC 12's permute, min and max intrinsics trip -Wuninitialized on the
+// undefined pass-through operand inside its own header.
+#pragma GCC diagnostic ignored "-Wuninitialized"
+// A bitonic sorting network on AVX-512 registers of 16 floats.
+// Lane i meets lane i ^ d and keeps the smaller where take_min has its bit.
+__attribute__((target("arch=x86-64-v4"), always_inline)) inline __m512 Exchange(__m512 x, int d,
+                                                                                 __mmask16 take_min) {
+  const __m512i lanes = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m512 y = _mm512_permutexvar_ps(_mm512_xor_si512(lanes, _mm512_set1_epi32(d)), x);
+  return _mm512_mask_mov_ps(_mm512_max_ps(x, y), take_min, _mm512_min_ps(x, y));
+}
+
+// The lanes that keep the smaller value in the step of distance d of a
+// bitonic sort's blocks of k lanes (ascending where i & k is 0, so all of
+// them for k = 16).
+constexpr __mmask16 TakeMin(int d, int k) {
+  unsigned mask = 0;
+  for (int i = 0; i < 16; ++i) {
+    if (((i & d) == 0) == ((i & k) == 0)) mask |= 1u << i;
+  }
+  return static_cast<__mmask16>(mask);
+}
+
+__attribute__((target("arch=x86-64-v4"), always_inline)) inline __m512 Reverse(__m512 x) {
+  return _mm512_permutexvar_ps(
+      _mm512_setr_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0), x);
+}
+
+// A bitonic register sorted ascending.
+__attribute__((target("arch=x86-64-v4"), always_inline)) inline __m512 MergeBitonic16(__m512 x) {
+  x = Exchange(x, 8, TakeMin(8, 16));
+  x = Exchange(x, 4, TakeMin(4, 16));
+  x = Exchange(x, 2, TakeMin(2, 16));
+  return Exchange(x, 1, TakeMin(1, 16));
+}
+
+__attribute__((target("arch=x86-64-v4"), always_inline)) inline __m512 Sort16(__m512 x) {
+  x = Exchange(x, 1, TakeMin(1, 2));
+  x = Exchange(x, 2, TakeMin(2, 4));
+  x = Exchange(x, 1, TakeMin(1, 4));
+  x = Exchange(x, 4, TakeMin(4, 8));
+  x = Exchange(x, 2, TakeMin(2, 8));
+  x = Exchange(x, 1, TakeMin(1, 8));
+  return MergeBitonic16(x);
+}
+
+// Sorted ascending: a (lanes 0-15) and b (16-31), each sorted, merged.
+__attribute__((target("arch=x86-64-v4"), always_inline)) inline void Merge32(__m512* a, __m512* b) {
+  const __m512 r = Reverse(*b);
+  const __m512 lo = _mm512_min_ps(*a, r), hi = _mm512_max_ps(*a, r);
+  *a = MergeBitonic16(lo);
+  *b = MergeBitonic16(hi);
+}
+
+// The median and the median absolute deviation from it of n <= 64 finite
+// values: one sort of the values (with +inf in the unused lanes) and one
+// merge of their deviations instead of two rank selections. Bit for bit the
+// values SelectKth gives (the k-th smallest of a set is one value, however
+// it is found; |v - m| is the same IEEE operation).
+__attribute__((target("arch=x86-64-v4"))) void MedianAndMadAvx512(const float* values, int n,
+                                                                  float* median, float* mad) {
+  const __m512 inf = _mm512_set1_ps(std::numeric_limits<float>::infinity());
+  __m512 v[4];
+  for (int b = 0; b < 4; ++b) {
+    const int left = std::clamp(n - 16 * b, 0, 16);
+    const __mmask16 valid = static_cast<__mmask16>((1u << left) - 1u);
+    v[b] = Sort16(left > 0 ? _mm512_mask_loadu_ps(inf, valid, values + 16 * b) : inf);
+  }
+  Merge32(&v[0], &v[1]);
+  Merge32(&v[2], &v[3]);
+  // The two sorted runs of 32: the second reversed against the first, then
+  // each half of 32 merged (its two registers at distance 16 first).
+  const __m512 r3 = Reverse(v[3]), r2 = Reverse(v[2]);
+  const __m512 lo0 = _mm512_min_ps(v[0], r3), lo1 = _mm512_min_ps(v[1], r2);
+  const __m512 hi0 = _mm512_max_ps(v[0], r3), hi1 = _mm512_max_ps(v[1], r2);
+  __m512 w[4] = {MergeBitonic16(_mm512_min_ps(lo0, lo1)), MergeBitonic16(_mm512_max_ps(lo0, lo1)),
+                 MergeBitonic16(_mm512_min_ps(hi0, hi1)), MergeBitonic16(_mm512_max_ps(hi0, hi1))};
+  const int k = n / 2;
+  alignas(64) float lanes[16];
+  _mm512_store_ps(lanes, w[k / 16]);
+  const float m = lanes[k % 16];
+  *median = m;
+  // The deviations |v - m| in the sorted order fall to 0 at the median and
+  // rise after it (+inf in the unused lanes): a bitonic sequence, which one
+  // bitonic merge sorts.
+  const __m512 mv = _mm512_set1_ps(m);
+  const __m512 sign = _mm512_set1_ps(-0.0f);
+  for (__m512& x : w) x = _mm512_andnot_ps(sign, _mm512_sub_ps(x, mv));
+  for (int b = 0; b < 2; ++b) {  // distance 32
+    const __m512 lo = _mm512_min_ps(w[b], w[b + 2]);
+    w[b + 2] = _mm512_max_ps(w[b], w[b + 2]);
+    w[b] = lo;
+  }
+  for (int b = 0; b < 4; b += 2) {  // distance 16
+    const __m512 lo = _mm512_min_ps(w[b], w[b + 1]);
+    w[b + 1] = _mm512_max_ps(w[b], w[b + 1]);
+    w[b] = lo;
+  }
+  _mm512_store_ps(lanes, MergeBitonic16(w[k / 16]));
+  *mad = lanes[k % 16];
+}
+#pragma GCC diagnostic pop
+#endif
+
+// Median and MAD-sigma of a small buffer (overwritten), of finite values.
 void MedianAndScale(std::vector<float>* values, double* median, double* scale) {
-  const int n = static_cast<int>(values->size());
-  *median = SelectKth(values->data(), n, n / 2);
-  for (float& v : *values) v = std::fabs(v - static_cast<float>(*median));
-  *scale = std::max(kMadToSigma * SelectKth(values->data(), n, n / 2), kQuantizationNoiseDn);
+  float m, mad;
+  MedianAndMad(values->data(), static_cast<int>(values->size()), &m, &mad);
+  *median = m;
+  *scale = std::max(kMadToSigma * mad, kQuantizationNoiseDn);
 }
 
 // The values of row[x0, n) within centre +- half_range, one at a time
@@ -333,6 +439,16 @@ __attribute__((target("arch=x86-64-v4"))) void AccumulateClippedAvx512(
 #endif
 
 }  // namespace
+
+void MedianAndMad(float* values, int n, float* median, float* mad) {
+  IRTRACK_CHECK(n >= 1) << "MedianAndMad of no values";
+#if IRTRACK_X86_INTRINSICS
+  if (n <= 64 && CpuHasX86_64V4()) return MedianAndMadAvx512(values, n, median, mad);
+#endif
+  *median = SelectKth(values, n, n / 2);
+  for (int i = 0; i < n; ++i) values[i] = std::fabs(values[i] - *median);
+  *mad = SelectKth(values, n, n / 2);
+}
 
 void AccumulateClipped(const float* const* rows, int n_rows, int n, float centre,
                        float half_range, ClipSums* sums) {

@@ -123,6 +123,12 @@ void AccumulateClipped(const float* const* rows, int n_rows, int n, float centre
 // nth_element.
 float SelectKth(float* values, int n, int k);
 
+// The median (the (n / 2)-th smallest, 0-based) of n >= 1 finite values and
+// the median of their absolute deviations from it, |v - median|, by the
+// same rank; exactly the values SelectKth gives. `values` may be reordered
+// or overwritten.
+void MedianAndMad(float* values, int n, float* median, float* mad);
+
 // Median filter of an nx x ny grid (row-major) over width x width nodes
 // (odd; 1 leaves it unchanged); edge nodes use the neighbours they have.
 // `scratch` is reused.

@@ -84,6 +84,31 @@ TEST(SelectKth, MatchesNthElement) {
   }
 }
 
+// The sorting-network median and MAD (up to 64 values, AVX-512) and the
+// selection they replace agree exactly: with many ties, with continuous
+// values, beyond 64 values (the selection's path).
+TEST(MedianAndMad, MatchesTwoSelections) {
+  std::mt19937_64 rng(13);
+  std::uniform_int_distribution<int> level(-4, 4);
+  std::normal_distribution<float> normal(1000.0f, 30.0f);
+  for (int n = 1; n <= 70; ++n) {
+    for (int trial = 0; trial < 12; ++trial) {
+      std::vector<float> values(static_cast<size_t>(n));
+      for (float& v : values) v = trial % 2 ? normal(rng) : 0.5f * static_cast<float>(level(rng));
+      std::vector<float> sorted = values;
+      const size_t k = static_cast<size_t>(n / 2);
+      std::nth_element(sorted.begin(), sorted.begin() + k, sorted.end());
+      const float median = sorted[k];
+      for (float& v : sorted) v = std::fabs(v - median);
+      std::nth_element(sorted.begin(), sorted.begin() + k, sorted.end());
+      float m = 0.0f, mad = 0.0f;
+      MedianAndMad(values.data(), n, &m, &mad);
+      EXPECT_EQ(m, median) << "n " << n << " trial " << trial;
+      EXPECT_EQ(mad, sorted[k]) << "n " << n << " trial " << trial;
+    }
+  }
+}
+
 TEST(EstimateBackground, FlatFieldLevelAndNoise) {
   std::mt19937_64 rng(1);
   testing::SyntheticFrameSpec spec;
