@@ -189,25 +189,37 @@ IRTRACK_VECTOR_CLONES void BinPairs2(const std::uint16_t* r0, const std::uint16_
 }
 
 // Kappa-sigma clipped mean and (truncation-corrected) standard deviation of
-// the samples `accumulate` visits, started from a median and MAD.
-template <typename Accumulate>
-void ClippedStats(double centre, double scale, int iterations, double clip, double std_ratio,
-                  Accumulate accumulate, double* mean, double* sigma) {
-  *sigma = scale;
-  for (int pass = 0; pass <= iterations; ++pass) {
+// the samples an accumulator visits, started from a median and MAD, one
+// pass at a time (the mesh interleaves the passes of a cell's level and
+// noise: each pass ends in a chain of divisions and a square root that the
+// other's pass can run beside).
+struct ClippedStats {
+  double centre = 0.0;  // the mean, once done
+  double scale = 0.0;   // the clipping scale: sigma, at least the quantization noise
+  double sigma = 0.0;
+  bool done = false;    // fewer than 2 samples left within the range
+
+  ClippedStats(double start, double start_scale)
+      : centre(start), scale(start_scale), sigma(start_scale) {}
+
+  template <typename Accumulate>
+  void Pass(double clip, double std_ratio, Accumulate accumulate) {
+    if (done) return;
     ClipSums sums;
     accumulate(static_cast<float>(centre), static_cast<float>(clip * scale), &sums);
-    if (sums.count < 2.0) break;
+    if (sums.count < 2.0) {
+      done = true;
+      return;
+    }
     const double mean_offset = sums.sum / sums.count;
     const double var = std::max(0.0, sums.sum2 / sums.count - mean_offset * mean_offset);
     centre += mean_offset;
     // Each pass's rms is that of a Gaussian truncated at +-clip of the
     // previous scale; dividing by the truncation ratio unbiases it.
-    *sigma = std::sqrt(var * sums.count / (sums.count - 1.0)) / std_ratio;
-    scale = std::max(*sigma, kQuantizationNoiseDn);
+    sigma = std::sqrt(var * sums.count / (sums.count - 1.0)) / std_ratio;
+    scale = std::max(sigma, kQuantizationNoiseDn);
   }
-  *mean = centre;
-}
+};
 
 #if IRTRACK_X86_INTRINSICS
 #pragma GCC diagnostic push
@@ -630,25 +642,26 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
         const int y = by0 + (2 * a + 1) * ch / (2 * grid);
         for (int b = 0; b < grid; ++b) subset.push_back(bins(y, bx0 + (2 * b + 1) * cw / (2 * grid)));
       }
-      double start, start_scale, centre, spread;
+      double start, start_scale;
       MedianAndScale(&subset, &start, &start_scale);
+      ClippedStats level(start, start_scale);
       // The clipping passes sweep the cell's rows of bins where they lie.
       cell_rows.resize(ch);
       for (int y = by0; y < by1; ++y) cell_rows[y - by0] = bins[y] + bx0;
-      ClippedStats(start, start_scale, options.clip_iterations, clip, std_ratio,
-                   [&](float c, float half, ClipSums* sums) {
-                     AccumulateClipped(cell_rows.data(), ch, cw, c, half, sums);
-                   },
-                   &centre, &spread);
+      auto level_pass = [&](float c, float half, ClipSums* sums) {
+        AccumulateClipped(cell_rows.data(), ch, cw, c, half, sums);
+      };
       // Noise from the differences of horizontally adjacent pixels on every
       // sample_step_px-th row of the cell (1024 per 64 px cell: 2.2 % rms).
       const int x0 = mesh->edge_x_px_[i], x1 = mesh->edge_x_px_[i + 1];
       const int y0 = mesh->edge_y_px_[j], y1 = mesh->edge_y_px_[j + 1];
       const int step = options.sample_step_px;
-      double sigma = spread * bin_px;  // fallback: the spread of the bin means
       int sampled_rows = 0;
       for (int y = y0 + step / 2; y < y1; y += step) ++sampled_rows;
-      if (x1 - x0 >= 2 && sampled_rows > 0) {
+      const bool has_differences = x1 - x0 >= 2 && sampled_rows > 0;
+      ClippedStats noise(0.0, 0.0);
+      int n_values = 0;
+      if (has_differences) {
         // One allocation for the cell's differences (resize only grows; the
         // values are written, not value-initialized, once it has grown).
         const int row_length = x1 - x0 - 1;
@@ -670,19 +683,25 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
                                          (2 * b + 1) * row_length / (2 * grid)]);
           }
         }
-        double d_start, d_scale, d_mean, d_sigma;
+        double d_start, d_scale;
         MedianAndScale(&differences, &d_start, &d_scale);
-        // One row of them: a cell's rows of 63 differences would leave a
-        // scalar tail each.
-        const int n_values = static_cast<int>(needed);
-        const float* all = values.data();
-        ClippedStats(d_start, d_scale, options.clip_iterations, clip, std_ratio,
-                     [&](float c, float half, ClipSums* sums) {
-                       AccumulateClipped(&all, 1, n_values, c, half, sums);
-                     },
-                     &d_mean, &d_sigma);
-        sigma = d_sigma / std::numbers::sqrt2;
+        noise = ClippedStats(d_start, d_scale);
+        n_values = static_cast<int>(needed);
       }
+      // One row of them: a cell's rows of 63 differences would leave a
+      // scalar tail each.
+      const float* all = values.data();
+      auto noise_pass = [&](float c, float half, ClipSums* sums) {
+        AccumulateClipped(&all, 1, n_values, c, half, sums);
+      };
+      for (int pass = 0; pass <= options.clip_iterations; ++pass) {
+        level.Pass(clip, std_ratio, level_pass);
+        if (has_differences) noise.Pass(clip, std_ratio, noise_pass);
+      }
+      const double centre = level.centre, spread = level.sigma;
+      // Without differences (a cell one pixel wide), the spread of the bin
+      // means.
+      const double sigma = has_differences ? noise.sigma / std::numbers::sqrt2 : spread * bin_px;
       mesh->level_dn_[j * nx + i] = static_cast<float>(centre);
       mesh->level_spread_dn_[j * nx + i] = static_cast<float>(spread);
       mesh->noise_dn_[j * nx + i] = static_cast<float>(std::max(sigma, kQuantizationNoiseDn));
