@@ -702,8 +702,9 @@ IRTRACK_VECTOR_CLONES bool ThresholdSnr(const float* snr, const float* calibrati
 }
 
 // Values of a mesh map along one image row, linear between node columns.
-void InterpolateRow(const BackgroundMesh& mesh, const std::vector<float>& values, int y,
-                    int width, float* row) {
+IRTRACK_VECTOR_CLONES void InterpolateRow(const BackgroundMesh& mesh,
+                                          const std::vector<float>& values, int y, int width,
+                                          float* row) {
   int y0, y1;
   float fy;
   BackgroundMesh::Bracket(mesh.node_y_px(), y, &y0, &y1, &fy);
