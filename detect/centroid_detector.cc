@@ -252,15 +252,18 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
       SumRows(rows.data(), 2 * hy + 1, static_cast<float>(1.0 / n), x_lo, x_hi, (*annulus)[by]);
     }
   }
+  // One value per pair of half-widths ((outer + 1)^2 of them), spread over
+  // the rows' bins.
+  std::vector<float> by_hx(static_cast<size_t>(outer) + 1);
   for (int hy = 0; hy <= outer; ++hy) {
-    float* infl = (*inflation)[hy];
-    for (int bx = 0; bx < bw; ++bx) {
-      const int hx = FittingHalfWidth(bx, bw, outer);
+    for (int hx = 0; hx <= outer; ++hx) {
       const double n = RingBins(hx, hy, std::min(inner, hx), std::min(inner, hy));
       // Inside, the full annulus (exactly 1); a one-bin-wide frame edge
       // (no ring) takes the bin itself, and its noise.
-      infl[bx] = hx == outer && hy == outer ? 1.0f : inflation_for(n > 0.0 ? n : 1.0);
+      by_hx[hx] = hx == outer && hy == outer ? 1.0f : inflation_for(n > 0.0 ? n : 1.0);
     }
+    float* infl = (*inflation)[hy];
+    for (int bx = 0; bx < bw; ++bx) infl[bx] = by_hx[FittingHalfWidth(bx, bw, outer)];
   }
   // The columns near the left and right edges (all of them in a frame
   // narrower than the ring), over the shrunken boxes: from summed-area
