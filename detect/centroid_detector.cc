@@ -24,8 +24,8 @@ namespace irtrack::detect {
 
 struct CurvatureScratch {
   cv::Mat1f clipped;
-  std::vector<int> node_row, node_by, snapshot_row;
-  std::vector<float> half_rows, ceiling_rows, lo, mid, hi, node_xx, node_yy, grid_xx, grid_yy, row_xx, row_yy;
+  std::vector<int> node_row, node_column, node_by, snapshot_row;
+  std::vector<float> node_half, node_ceiling, half_rows, ceiling_rows, lo, mid, hi, node_xx, node_yy, grid_xx, grid_yy, row_xx, row_yy;
   std::vector<double> column_sums, snapshots, zero_row, psmall, pbig, excess;
 };
 
@@ -480,16 +480,27 @@ void ClipBins(const cv::Mat1f& bins, const BackgroundMesh& mesh, double clip_sig
   // half-width and the ceiling of the curvature's input (CorrectCurvature).
   cs.half_rows.resize(static_cast<size_t>(cells_y) * bw);
   cs.ceiling_rows.resize(cs.half_rows.size());
+  cs.node_column.resize(bw);
+  for (int bx = 0, ni = 0; bx < bw; ++bx) {
+    const double u_px = (bx + 0.5) * bin - 0.5;
+    while (ni + 1 < cells_x && std::fabs(nx_px[ni + 1] - u_px) < std::fabs(nx_px[ni] - u_px)) ++ni;
+    cs.node_column[bx] = ni;
+  }
   for (int nj = 0; nj < cells_y; ++nj) {
-    int ni = 0;
-    for (int bx = 0; bx < bw; ++bx) {
-      const double u_px = (bx + 0.5) * bin - 0.5;
-      while (ni + 1 < cells_x && std::fabs(nx_px[ni + 1] - u_px) < std::fabs(nx_px[ni] - u_px)) ++ni;
+    // The row's values per node, then spread over the bins.
+    cs.node_half.resize(cells_x);
+    cs.node_ceiling.resize(cells_x);
+    for (int ni = 0; ni < cells_x; ++ni) {
       const int k = nj * cells_x + ni;
-      cs.half_rows[static_cast<size_t>(nj) * bw + bx] =
-          static_cast<float>(clip_sigma * mesh.noise_dn()[k] / bin);
-      cs.ceiling_rows[static_cast<size_t>(nj) * bw + bx] =
-          static_cast<float>(mesh.level_dn()[k] + kCurvatureCeilingSpreads * mesh.level_spread_dn()[k]);
+      cs.node_half[ni] = static_cast<float>(clip_sigma * mesh.noise_dn()[k] / bin);
+      cs.node_ceiling[ni] = static_cast<float>(mesh.level_dn()[k] +
+                                               kCurvatureCeilingSpreads * mesh.level_spread_dn()[k]);
+    }
+    float* half = cs.half_rows.data() + static_cast<size_t>(nj) * bw;
+    float* ceiling = cs.ceiling_rows.data() + static_cast<size_t>(nj) * bw;
+    for (int bx = 0; bx < bw; ++bx) {
+      half[bx] = cs.node_half[cs.node_column[bx]];
+      ceiling[bx] = cs.node_ceiling[cs.node_column[bx]];
     }
   }
   cs.node_row.resize(bh);
