@@ -15,8 +15,6 @@
 // exactly.
 #pragma once
 
-#include <cstddef>
-
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(IRTRACK_NO_CLONES)
 #define IRTRACK_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #define IRTRACK_X86_INTRINSICS 1
@@ -38,14 +36,6 @@ inline bool CpuHasX86_64V4() {
 #else
   return false;
 #endif
-}
-
-// Asks the caches for the `bytes` bytes at `p`, one request per 64-byte
-// line (a frame row read a few rows ahead of a loop that would otherwise
-// wait on it).
-inline void PrefetchBytes(const void* p, std::size_t bytes) {
-  const char* c = static_cast<const char*>(p);
-  for (std::size_t b = 0; b < bytes; b += 64) __builtin_prefetch(c + b, 0, 3);
 }
 
 }  // namespace irtrack

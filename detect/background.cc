@@ -9,6 +9,7 @@
 
 #include "core/config_reader.h"
 #include "core/error.h"
+#include "core/prefetch.h"
 #include "core/vector_clones.h"
 #include "detect/float_block.h"
 
@@ -81,16 +82,24 @@ IRTRACK_VECTOR_CLONES float SelectKthByRank(float* values, int n, int k) {
 // candidate's rank is four compares and population counts of the masks.
 // Lanes beyond n hold +inf: never below a candidate, so the < count needs
 // no mask, but equal to a +inf candidate, so the <= count is masked.
-__attribute__((target("arch=x86-64-v4"))) float SelectKthAvx512(float* values, int n, int k) {
-  if (n > kMaxRankCount) return SelectKthBySort(values, n, k);
+// Up to 64 values in four registers, +inf in the lanes beyond n; valid
+// marks the lanes that hold values.
+__attribute__((target("arch=x86-64-v4"), always_inline)) inline void Load64(const float* values,
+                                                                             int n, __m512 v[4],
+                                                                             __mmask16 valid[4]) {
   const __m512 inf = _mm512_set1_ps(std::numeric_limits<float>::infinity());
-  __m512 v[4];
-  __mmask16 valid[4];
   for (int b = 0; b < 4; ++b) {
     const int left = std::clamp(n - 16 * b, 0, 16);
     valid[b] = static_cast<__mmask16>((1u << left) - 1u);
     v[b] = left > 0 ? _mm512_mask_loadu_ps(inf, valid[b], values + 16 * b) : inf;
   }
+}
+
+__attribute__((target("arch=x86-64-v4"))) float SelectKthAvx512(float* values, int n, int k) {
+  if (n > kMaxRankCount) return SelectKthBySort(values, n, k);
+  __m512 v[4];
+  __mmask16 valid[4];
+  Load64(values, n, v, valid);
   // Only the registers that hold values are compared (a median of nine, the
   // mesh's median filter, needs one).
   const int blocks = (n + 15) / 16;
@@ -284,13 +293,10 @@ __attribute__((target("arch=x86-64-v4"), always_inline)) inline void Merge32(__m
 // it is found; |v - m| is the same IEEE operation).
 __attribute__((target("arch=x86-64-v4"))) void MedianAndMadAvx512(const float* values, int n,
                                                                   float* median, float* mad) {
-  const __m512 inf = _mm512_set1_ps(std::numeric_limits<float>::infinity());
   __m512 v[4];
-  for (int b = 0; b < 4; ++b) {
-    const int left = std::clamp(n - 16 * b, 0, 16);
-    const __mmask16 valid = static_cast<__mmask16>((1u << left) - 1u);
-    v[b] = Sort16(left > 0 ? _mm512_mask_loadu_ps(inf, valid, values + 16 * b) : inf);
-  }
+  __mmask16 valid[4];
+  Load64(values, n, v, valid);
+  for (__m512& x : v) x = Sort16(x);
   Merge32(&v[0], &v[1]);
   Merge32(&v[2], &v[3]);
   // The two sorted runs of 32: the second reversed against the first, then
@@ -699,8 +705,8 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
         if (has_differences) noise.Pass(clip, std_ratio, noise_pass);
       }
       const double centre = level.centre, spread = level.sigma;
-      // Without differences (a cell one pixel wide), the spread of the bin
-      // means.
+      // Without differences (a cell one pixel wide, or no sampled row in a
+      // frame shorter than sample_step_px / 2), the spread of the bin means.
       const double sigma = has_differences ? noise.sigma / std::numbers::sqrt2 : spread * bin_px;
       mesh->level_dn_[j * nx + i] = static_cast<float>(centre);
       mesh->level_spread_dn_[j * nx + i] = static_cast<float>(spread);

@@ -16,6 +16,7 @@
 
 #include "core/config_reader.h"
 #include "core/error.h"
+#include "core/prefetch.h"
 #include "core/vector_clones.h"
 #include "detect/float_block.h"
 #include "detect/psf_model.h"
@@ -80,27 +81,18 @@ void CheckRange(const char* name, double value, double min, double max) {
 // symmetric taps added as integers, exact, then converted once); the row
 // filter then runs on its output padded with R copies of its end values on
 // each side (the frame's edge pixels repeated), so the taps need no clamps.
+// R = 0: any radius (beyond the unrolled ones).
 template <int R>
 __attribute__((always_inline)) inline void ColumnFilterU16Fixed(const std::uint16_t* const* rows,
                                                                 int width, const float* half,
+                                                                int radius,
                                                                 float* __restrict out) {
+  const int r = R > 0 ? R : radius;
   for (int x = 0; x < width; ++x) {
-    float acc = half[0] * static_cast<float>(rows[R][x]);
-    for (int j = 1; j <= R; ++j) {
-      acc += half[j] * static_cast<float>(static_cast<int>(rows[R - j][x]) + static_cast<int>(rows[R + j][x]));
-    }
-    out[x] = acc;
-  }
-}
-
-__attribute__((always_inline)) inline void ColumnFilterU16Any(const std::uint16_t* const* rows,
-                                                              int width, const float* half,
-                                                              int radius, float* __restrict out) {
-  for (int x = 0; x < width; ++x) {
-    float acc = half[0] * static_cast<float>(rows[radius][x]);
-    for (int j = 1; j <= radius; ++j) {
-      acc += half[j] * static_cast<float>(static_cast<int>(rows[radius - j][x]) +
-                                          static_cast<int>(rows[radius + j][x]));
+    float acc = half[0] * static_cast<float>(rows[r][x]);
+    for (int j = 1; j <= r; ++j) {
+      acc += half[j] * static_cast<float>(static_cast<int>(rows[r - j][x]) +
+                                          static_cast<int>(rows[r + j][x]));
     }
     out[x] = acc;
   }
@@ -109,13 +101,13 @@ __attribute__((always_inline)) inline void ColumnFilterU16Any(const std::uint16_
 IRTRACK_VECTOR_CLONES void ColumnFilterU16(const std::uint16_t* const* rows, int width,
                                            const float* half, int radius, float* out) {
   switch (radius) {
-    case 1: return ColumnFilterU16Fixed<1>(rows, width, half, out);
-    case 2: return ColumnFilterU16Fixed<2>(rows, width, half, out);
-    case 3: return ColumnFilterU16Fixed<3>(rows, width, half, out);
-    case 4: return ColumnFilterU16Fixed<4>(rows, width, half, out);
-    case 5: return ColumnFilterU16Fixed<5>(rows, width, half, out);
-    case 6: return ColumnFilterU16Fixed<6>(rows, width, half, out);
-    default: return ColumnFilterU16Any(rows, width, half, radius, out);
+    case 1: return ColumnFilterU16Fixed<1>(rows, width, half, radius, out);
+    case 2: return ColumnFilterU16Fixed<2>(rows, width, half, radius, out);
+    case 3: return ColumnFilterU16Fixed<3>(rows, width, half, radius, out);
+    case 4: return ColumnFilterU16Fixed<4>(rows, width, half, radius, out);
+    case 5: return ColumnFilterU16Fixed<5>(rows, width, half, radius, out);
+    case 6: return ColumnFilterU16Fixed<6>(rows, width, half, radius, out);
+    default: return ColumnFilterU16Fixed<0>(rows, width, half, radius, out);  // any radius
   }
 }
 
@@ -366,12 +358,13 @@ IRTRACK_VECTOR_CLONES void AddCappedRow(const float* __restrict values,
   }
 }
 
+constexpr int kPrefixChains = 4;
+
 // The prefix sums pa[0] = 0, pa[x + 1] = pa[x] + a1[x] - a0[x] of a1 - a0
 // and likewise of b1 - b0. The rows are cut into kPrefixChains pieces whose
 // running sums are independent chains of additions (one chain per row waits
 // out an addition's latency at every element), then each piece is offset by
-// the totals before it.
-constexpr int kPrefixChains = 4;
+// the totals before it (that pass is vector code).
 IRTRACK_VECTOR_CLONES void PrefixSumsOfDifferences(const double* a1, const double* a0,
                                                    const double* b1, const double* b0, int n,
                                                    double* pa, double* pb) {
@@ -486,10 +479,10 @@ void ClipBins(const cv::Mat1f& bins, const BackgroundMesh& mesh, double clip_sig
     while (ni + 1 < cells_x && std::fabs(nx_px[ni + 1] - u_px) < std::fabs(nx_px[ni] - u_px)) ++ni;
     cs.node_column[bx] = ni;
   }
+  cs.node_half.resize(cells_x);
+  cs.node_ceiling.resize(cells_x);
   for (int nj = 0; nj < cells_y; ++nj) {
     // The row's values per node, then spread over the bins.
-    cs.node_half.resize(cells_x);
-    cs.node_ceiling.resize(cells_x);
     for (int ni = 0; ni < cells_x; ++ni) {
       const int k = nj * cells_x + ni;
       cs.node_half[ni] = static_cast<float>(clip_sigma * mesh.noise_dn()[k] / bin);
@@ -927,15 +920,19 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   enum : int { kPaddedBlock = 0, kBinRowBlocks = 1, kInflationBlocks = 5, kNoiseBlocks = 7 };
   const size_t blocks = kNoiseBlocks + static_cast<size_t>(noise_rows) + height + 1;
   if (row_arena_floats_ < blocks * block) {
-    row_arena_.reset(static_cast<float*>(std::aligned_alloc(4096, blocks * block * sizeof(float))));
-    if (!row_arena_) throw std::bad_alloc();
+    // The old arena stays until the new one exists.
+    std::unique_ptr<float[], FreeDeleter> arena(
+        static_cast<float*>(std::aligned_alloc(4096, blocks * block * sizeof(float))));
+    if (!arena) throw std::bad_alloc();
+    row_arena_ = std::move(arena);
     row_arena_floats_ = blocks * block;
   }
   auto row_at = [&](size_t b, int phase_bytes) {
     return row_arena_.get() + b * block + static_cast<size_t>(phase_bytes) / sizeof(float);
   };
   // The padded row's phase puts padded[radius] (the row filter's centre
-  // tap at x = 0) at kPaddedPhaseBytes.
+  // tap at x = 0) at kPaddedPhaseBytes (for radii up to 64 px; beyond, the
+  // row starts at the block and its centre tap lies further ahead).
   float* const padded_row =
       row_at(kPaddedBlock, std::max(0, kPaddedPhaseBytes - radius * static_cast<int>(sizeof(float))));
   float* const bin_rows[4] = {row_at(kBinRowBlocks, kBinRowPhaseBytes),
@@ -962,6 +959,7 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   MarkSampleRows(height);
   calibration_.assign(static_cast<size_t>(mesh_.cells_x()) * mesh_.cells_y(), 1.0f);
   int calibrated_rows = 0;  // rows of mesh cells done
+  const std::vector<int>& cell_edge_y = mesh_.edge_y_px();
 
   const float scale = static_cast<float>(kernel_sum);
   const float inv_norm = static_cast<float>(1.0 / norm);
@@ -1063,10 +1061,9 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     }
     // A row of mesh cells complete: its calibration, then the slots of its
     // sample rows that hold no hit are free.
-    const std::vector<int>& ey = mesh_.edge_y_px();
-    if (y + 1 == ey[calibrated_rows + 1]) {
+    if (y + 1 == cell_edge_y[calibrated_rows + 1]) {
       CalibrateCellRow(calibrated_rows);
-      for (int q = ey[calibrated_rows]; q <= y; ++q) {
+      for (int q = cell_edge_y[calibrated_rows]; q <= y; ++q) {
         if (snr_rows_[q] != nullptr && !(row_max_snr_[q] > thr)) {
           free_slots_.push_back(snr_rows_[q]);
           snr_rows_[q] = nullptr;

@@ -171,8 +171,8 @@ struct DetectStageTimes {
   double filter_ms = 0.0;      // local background, matched filter, threshold, calibration
   // Parts of filter_ms:
   double local_background_ms = 0.0;  // clipped bins, annulus means, curvature
-  double filter_rows_ms = 0.0;       // the filter and SNR rows
-  double calibration_ms = 0.0;       // SNR calibration and the threshold mask
+  double filter_rows_ms = 0.0;       // the filter and SNR rows, each cell row's SNR calibration
+  double calibration_ms = 0.0;       // the calibration's median filter and the threshold mask
   double peaks_ms = 0.0;       // connected components, local maxima, deblending
   double measure_ms = 0.0;     // windows, artefact tests, PSF fits
 };

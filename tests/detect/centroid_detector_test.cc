@@ -204,11 +204,11 @@ TEST(CentroidDetector, NoiselessFrameIsExact) {
   }
 }
 
-// PSFs wider than the unrolled filter radii (1-6 px): sigma 2.2 px takes
-// radius 6, sigma 3 px radius 8 (the filters' generic loops). A noiseless
-// source is fitted exactly, noise alone gives no detection, and a noisy
-// source's SNR is the one it was drawn with.
-TEST(CentroidDetector, WidePsfsTakeTheGenericFilterLoops) {
+// Wide PSFs: sigma 2.2 px takes the filters' largest unrolled radius (6),
+// sigma 3 px radius 8 (their generic loops). A noiseless source is fitted
+// exactly, noise alone gives no detection, and a noisy source's SNR is the
+// one it was drawn with.
+TEST(CentroidDetector, WidePsfsTakeTheLargestAndTheGenericFilterRadii) {
   std::mt19937_64 rng(5);
   for (const double sigma : {2.2, 3.0}) {
     SCOPED_TRACE(::testing::Message() << "sigma " << sigma << " px");
