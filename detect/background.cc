@@ -78,10 +78,6 @@ IRTRACK_VECTOR_CLONES float SelectKthByRank(float* values, int n, int k) {
 }
 
 #if IRTRACK_X86_INTRINSICS
-// The same with AVX-512: the (up to 64) values stay in four registers, a
-// candidate's rank is four compares and population counts of the masks.
-// Lanes beyond n hold +inf: never below a candidate, so the < count needs
-// no mask, but equal to a +inf candidate, so the <= count is masked.
 // Up to 64 values in four registers, +inf in the lanes beyond n; valid
 // marks the lanes that hold values.
 __attribute__((target("arch=x86-64-v4"), always_inline)) inline void Load64(const float* values,
@@ -95,6 +91,11 @@ __attribute__((target("arch=x86-64-v4"), always_inline)) inline void Load64(cons
   }
 }
 
+// SelectKthByRank with AVX-512: the (up to 64) values stay in four
+// registers, a candidate's rank is four compares and population counts of
+// the masks. Lanes beyond n hold +inf: never below a candidate, so the <
+// count needs no mask, but equal to a +inf candidate, so the <= count is
+// masked.
 __attribute__((target("arch=x86-64-v4"))) float SelectKthAvx512(float* values, int n, int k) {
   if (n > kMaxRankCount) return SelectKthBySort(values, n, k);
   __m512 v[4];
@@ -278,12 +279,30 @@ __attribute__((target("arch=x86-64-v4"), always_inline)) inline __m512 Sort16(__
   return MergeBitonic16(x);
 }
 
+// a = min(a, b), b = max(a, b), lane by lane: a half-cleaner's step
+// between two registers.
+__attribute__((target("arch=x86-64-v4"), always_inline)) inline void MinMax(__m512* a, __m512* b) {
+  const __m512 lo = _mm512_min_ps(*a, *b);
+  *b = _mm512_max_ps(*a, *b);
+  *a = lo;
+}
+
 // Sorted ascending: a (lanes 0-15) and b (16-31), each sorted, merged.
 __attribute__((target("arch=x86-64-v4"), always_inline)) inline void Merge32(__m512* a, __m512* b) {
-  const __m512 r = Reverse(*b);
-  const __m512 lo = _mm512_min_ps(*a, r), hi = _mm512_max_ps(*a, r);
-  *a = MergeBitonic16(lo);
-  *b = MergeBitonic16(hi);
+  *b = Reverse(*b);
+  MinMax(a, b);
+  *a = MergeBitonic16(*a);
+  *b = MergeBitonic16(*b);
+}
+
+// The register-to-register steps (distances 32 and 16) of a bitonic merge
+// of 64 lanes; each register is then bitonic (MergeBitonic16 sorts it) and
+// below the next.
+__attribute__((target("arch=x86-64-v4"), always_inline)) inline void HalfClean64(__m512 w[4]) {
+  MinMax(&w[0], &w[2]);
+  MinMax(&w[1], &w[3]);
+  MinMax(&w[0], &w[1]);
+  MinMax(&w[2], &w[3]);
 }
 
 // The median and the median absolute deviation from it of n <= 64 finite
@@ -299,13 +318,10 @@ __attribute__((target("arch=x86-64-v4"))) void MedianAndMadAvx512(const float* v
   for (__m512& x : v) x = Sort16(x);
   Merge32(&v[0], &v[1]);
   Merge32(&v[2], &v[3]);
-  // The two sorted runs of 32: the second reversed against the first, then
-  // each half of 32 merged (its two registers at distance 16 first).
-  const __m512 r3 = Reverse(v[3]), r2 = Reverse(v[2]);
-  const __m512 lo0 = _mm512_min_ps(v[0], r3), lo1 = _mm512_min_ps(v[1], r2);
-  const __m512 hi0 = _mm512_max_ps(v[0], r3), hi1 = _mm512_max_ps(v[1], r2);
-  __m512 w[4] = {MergeBitonic16(_mm512_min_ps(lo0, lo1)), MergeBitonic16(_mm512_max_ps(lo0, lo1)),
-                 MergeBitonic16(_mm512_min_ps(hi0, hi1)), MergeBitonic16(_mm512_max_ps(hi0, hi1))};
+  // The two sorted runs of 32, the second reversed: a bitonic 64.
+  __m512 w[4] = {v[0], v[1], Reverse(v[3]), Reverse(v[2])};
+  HalfClean64(w);
+  for (__m512& x : w) x = MergeBitonic16(x);
   const int k = n / 2;
   alignas(64) float lanes[16];
   _mm512_store_ps(lanes, w[k / 16]);
@@ -317,16 +333,7 @@ __attribute__((target("arch=x86-64-v4"))) void MedianAndMadAvx512(const float* v
   const __m512 mv = _mm512_set1_ps(m);
   const __m512 sign = _mm512_set1_ps(-0.0f);
   for (__m512& x : w) x = _mm512_andnot_ps(sign, _mm512_sub_ps(x, mv));
-  for (int b = 0; b < 2; ++b) {  // distance 32
-    const __m512 lo = _mm512_min_ps(w[b], w[b + 2]);
-    w[b + 2] = _mm512_max_ps(w[b], w[b + 2]);
-    w[b] = lo;
-  }
-  for (int b = 0; b < 4; b += 2) {  // distance 16
-    const __m512 lo = _mm512_min_ps(w[b], w[b + 1]);
-    w[b + 1] = _mm512_max_ps(w[b], w[b + 1]);
-    w[b] = lo;
-  }
+  HalfClean64(w);  // only the register that holds rank k is sorted
   _mm512_store_ps(lanes, MergeBitonic16(w[k / 16]));
   *mad = lanes[k % 16];
 }

@@ -411,7 +411,8 @@ IRTRACK_VECTOR_CLONES void SubtractCurvature(const float* __restrict cxx,
   for (int x = 0; x < n; ++x) a[x] -= k * (cxx[x] + cyy[x]);
 }
 
-IRTRACK_VECTOR_CLONES void LerpNodes(const float* a, const float* b, float f, int n, float* out) {
+// out = (1 - f) a + f b (rows of nodes, of pixels).
+IRTRACK_VECTOR_CLONES void LerpRows(const float* a, const float* b, float f, int n, float* out) {
   const float g = 1.0f - f;
   for (int x = 0; x < n; ++x) out[x] = g * a[x] + f * b[x];
 }
@@ -626,9 +627,9 @@ void CorrectCurvature(const cv::Mat1f& bins, int inner, int outer, int bin, int 
     // The curvatures of this bin row at every bin, linear between nodes.
     float* cxx = row_xx->data();
     float* cyy = row_yy->data();
-    LerpNodes(grid_xx->data() + static_cast<size_t>(j) * nx, grid_xx->data() + static_cast<size_t>(j1) * nx,
+    LerpRows(grid_xx->data() + static_cast<size_t>(j) * nx, grid_xx->data() + static_cast<size_t>(j1) * nx,
              fy, nx, node_xx.data());
-    LerpNodes(grid_yy->data() + static_cast<size_t>(j) * nx, grid_yy->data() + static_cast<size_t>(j1) * nx,
+    LerpRows(grid_yy->data() + static_cast<size_t>(j) * nx, grid_yy->data() + static_cast<size_t>(j1) * nx,
              fy, nx, node_yy.data());
     const int full = std::min(nx - 1, (bw - 1) / stride);  // intervals of stride bins
     UpsampleStride4(node_xx.data(), full, cxx);
@@ -688,12 +689,6 @@ IRTRACK_VECTOR_CLONES void InterpolateWithWeights(const float* values, const int
     const float b = values[index[x] + 1];
     row[x] = a + weight[x] * (b - a);
   }
-}
-
-IRTRACK_VECTOR_CLONES void LerpRows(const float* a, const float* b, float f, int width,
-                                    float* out) {
-  const float g = 1.0f - f;
-  for (int x = 0; x < width; ++x) out[x] = g * a[x] + f * b[x];
 }
 
 // mask = snr > threshold * calibration; returns whether any is set.
@@ -1023,11 +1018,11 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     if (const int ahead = y + radius + kFramePrefetchRows; ahead < height) {
       PrefetchBytes(frame[ahead], width * sizeof(std::uint16_t));
     }
-    float* padded = padded_row;
-    ColumnFilterU16(frame_rows_.data(), width, kernel_.data() + radius, radius, padded + radius);
+    ColumnFilterU16(frame_rows_.data(), width, kernel_.data() + radius, radius,
+                    padded_row + radius);
     for (int j = 0; j < radius; ++j) {
-      padded[j] = padded[radius];
-      padded[radius + width + j] = padded[radius + width - 1];
+      padded_row[j] = padded_row[radius];
+      padded_row[radius + width + j] = padded_row[radius + width - 1];
     }
     // Background and noise rows: linear in y between rows of nodes that
     // were interpolated in x once (two cached bin rows, all mesh rows).
@@ -1050,7 +1045,7 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     const SnrRowInputs inputs{b0, b1, fy,
                               inverse_noise_row(my0), inverse_noise_row(my1), mfy,
                               inverse_inflation, scale};
-    const float highest = FilteredSnrRow(padded, kernel_.data() + radius, radius, inputs, width,
+    const float highest = FilteredSnrRow(padded_row, kernel_.data() + radius, radius, inputs, width,
                                          free_slots_.back());
     row_max_snr_[y] = highest;
     // The calibration scales the threshold by >= 1: a row whose largest
