@@ -404,11 +404,13 @@ IRTRACK_VECTOR_CLONES void AccumulateClippedBlocks(const float* const* rows, int
 #pragma GCC diagnostic pop
 
 #if IRTRACK_X86_INTRINSICS
-// The lanes of d within [lo, hi].
-__attribute__((target("arch=x86-64-v4"), always_inline)) inline __mmask16 InRange(__m512 d,
-                                                                                  __m512 lo,
-                                                                                  __m512 hi) {
-  return _mm512_mask_cmp_ps_mask(_mm512_cmp_ps_mask(d, lo, _CMP_GE_OQ), d, hi, _CMP_LE_OQ);
+// The lanes of d within [-half_range, half_range]: |d| <= half_range, one
+// compare (two compares into masks per 16 values bounded the loop).
+__attribute__((target("arch=x86-64-v4"), always_inline)) inline __mmask16 InRange(
+    __m512 d, __m512 half_range) {
+  const __m512 magnitude = _mm512_castsi512_ps(
+      _mm512_and_si512(_mm512_castps_si512(d), _mm512_set1_epi32(0x7fffffff)));
+  return _mm512_cmp_ps_mask(magnitude, half_range, _CMP_LE_OQ);
 }
 
 // The same with AVX-512: the range test is a lane mask that drives masked
@@ -418,7 +420,6 @@ __attribute__((target("arch=x86-64-v4"))) void AccumulateClippedAvx512(
     const float* const* rows, int n_rows, int n, float centre, float half_range, ClipSums* sums) {
   const __m512 c = _mm512_set1_ps(centre);
   const __m512 hi = _mm512_set1_ps(half_range);
-  const __m512 lo = _mm512_set1_ps(-half_range);
   __m512 s1a = _mm512_setzero_ps(), s1b = _mm512_setzero_ps();
   __m512 s2a = _mm512_setzero_ps(), s2b = _mm512_setzero_ps();
   long long count = 0;
@@ -429,7 +430,7 @@ __attribute__((target("arch=x86-64-v4"))) void AccumulateClippedAvx512(
     for (; x + 32 <= n; x += 32) {
       const __m512 da = _mm512_sub_ps(_mm512_loadu_ps(values + x), c);
       const __m512 db = _mm512_sub_ps(_mm512_loadu_ps(values + x + 16), c);
-      const __mmask16 ka = InRange(da, lo, hi), kb = InRange(db, lo, hi);
+      const __mmask16 ka = InRange(da, hi), kb = InRange(db, hi);
       s1a = _mm512_mask_add_ps(s1a, ka, s1a, da);
       s1b = _mm512_mask_add_ps(s1b, kb, s1b, db);
       s2a = _mm512_mask3_fmadd_ps(da, da, s2a, ka);
@@ -439,7 +440,7 @@ __attribute__((target("arch=x86-64-v4"))) void AccumulateClippedAvx512(
     }
     for (; x + 16 <= n; x += 16) {
       const __m512 da = _mm512_sub_ps(_mm512_loadu_ps(values + x), c);
-      const __mmask16 ka = InRange(da, lo, hi);
+      const __mmask16 ka = InRange(da, hi);
       s1a = _mm512_mask_add_ps(s1a, ka, s1a, da);
       s2a = _mm512_mask3_fmadd_ps(da, da, s2a, ka);
       count += __builtin_popcount(static_cast<unsigned>(ka));
