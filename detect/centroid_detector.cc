@@ -818,6 +818,12 @@ IRTRACK_VECTOR_CLONES float FilteredSnrRow(const float* padded, const float* hal
   }
 }
 
+// acc[x] |= row[x].
+IRTRACK_VECTOR_CLONES void OrRow(const unsigned char* __restrict row, int n,
+                                 unsigned char* __restrict acc) {
+  for (int x = 0; x < n; ++x) acc[x] |= row[x];
+}
+
 }  // namespace
 
 void DetectOptions::Validate() const {
@@ -1132,33 +1138,48 @@ void CentroidDetector::FindPeaks() {
   const int height = mask_.rows;
   const int width = mask_.cols;
   const float threshold = static_cast<float>(options_.threshold_snr);
-  // The rows that hold a hit, stacked with one empty row between bands of
-  // consecutive rows (no component joins two bands across it), labelled in
-  // one call: a frame has a few dozen short bands, and each call of its own
-  // costs more than its pixels.
+  // The rows that hold a hit and the columns that hold a hit in any of
+  // them, stacked with one empty row (column) between bands of consecutive
+  // rows (columns), labelled in one call: no component joins two bands
+  // across an empty line, and 8-neighbours stay neighbours. A frame has a
+  // few dozen short bands of rows and a few hundred hit columns: the
+  // labelling sees ~1/8 of the hit rows' pixels (each call of its own per
+  // band would cost more than its pixels).
   compact_rows_.clear();
+  column_hit_.assign(width, 0);
   for (int y = 0; y < height; ++y) {
     if (!row_hit_[y]) continue;
     if (!compact_rows_.empty() && compact_rows_.back() != y - 1) compact_rows_.push_back(-1);
     compact_rows_.push_back(y);
+    OrRow(mask_[y], width, column_hit_.data());
   }
   if (compact_rows_.empty()) return;
-  const int rows = static_cast<int>(compact_rows_.size());
-  // The mask and the labels are the first rows of buffers as tall as any
-  // frame's stack (hit rows and separators, < 2 heights), allocated once
-  // per frame size rather than each time the number of hit rows changes.
-  if (compact_mask_buffer_.rows < 2 * height || compact_mask_buffer_.cols != width) {
-    compact_mask_buffer_.create(2 * height, width);
-    labels_buffer_.create(2 * height, width);
+  compact_cols_.clear();
+  for (int x = 0; x < width; ++x) {
+    if (!column_hit_[x]) continue;
+    if (!compact_cols_.empty() && compact_cols_.back() != x - 1) compact_cols_.push_back(-1);
+    compact_cols_.push_back(x);
   }
-  cv::Mat1b compact = compact_mask_buffer_.rowRange(0, rows);
-  labels_ = labels_buffer_.rowRange(0, rows);
+  if (compact_cols_.empty()) return;  // the hit rows' hits were all excluded
+  const int rows = static_cast<int>(compact_rows_.size());
+  const int cols = static_cast<int>(compact_cols_.size());
+  // The mask and the labels are the top left of buffers as large as any
+  // frame's stack (hit lines and separators, < 2 heights x 2 widths),
+  // allocated once per frame size.
+  if (compact_mask_buffer_.rows < 2 * height || compact_mask_buffer_.cols < 2 * width) {
+    compact_mask_buffer_.create(2 * height, 2 * width);
+    labels_buffer_.create(2 * height, 2 * width);
+  }
+  cv::Mat1b compact = compact_mask_buffer_(cv::Rect(0, 0, cols, rows));
+  labels_ = labels_buffer_(cv::Rect(0, 0, cols, rows));
   for (int r = 0; r < rows; ++r) {
+    unsigned char* out = compact[r];
     if (compact_rows_[r] < 0) {
-      std::memset(compact[r], 0, width);
-    } else {
-      std::memcpy(compact[r], mask_[compact_rows_[r]], width);
+      std::memset(out, 0, cols);
+      continue;
     }
+    const unsigned char* m = mask_[compact_rows_[r]];
+    for (int c = 0; c < cols; ++c) out[c] = compact_cols_[c] < 0 ? 0 : m[compact_cols_[c]];
   }
   // Labels only: OpenCV's statistics pass costs 8x the labelling itself
   // (0.76 against 0.095 ms on 84 x 1280 rows); the boxes come from one scan
@@ -1168,7 +1189,7 @@ void CentroidDetector::FindPeaks() {
   for (int r = 0; r < rows; ++r) {
     const unsigned char* m = compact[r];
     const int* lab = labels_.ptr<int>(r);
-    for (int x = 0; x < width; ++x) {
+    for (int x = 0; x < cols; ++x) {
       if (!m[x]) continue;
       cv::Rect& b = boxes_[static_cast<size_t>(lab[x])];
       if (b.width == 0) {
@@ -1183,7 +1204,9 @@ void CentroidDetector::FindPeaks() {
   }
   {
     // Local maxima of each component (plateaus: the first pixel in raster
-    // order wins, so the result is deterministic).
+    // order wins, so the result is deterministic). A component's box holds
+    // no separator (a separator line is empty throughout), so its compact
+    // columns are consecutive frame columns, offset by x_offset.
     std::vector<Peak> local;
     for (int label = 1; label < n; ++label) {
       const int bx = boxes_[static_cast<size_t>(label)].x;
@@ -1191,10 +1214,11 @@ void CentroidDetector::FindPeaks() {
       const int bw = boxes_[static_cast<size_t>(label)].width;
       const int bh = boxes_[static_cast<size_t>(label)].height;
       if (bw > options_.max_component_extent_px || bh > options_.max_component_extent_px) continue;
+      const int x_offset = compact_cols_[bx] - bx;
       local.clear();
       for (int ry = by; ry < by + bh; ++ry) {
         const int* lab = labels_.ptr<int>(ry);
-        const float* s = snr_rows_[compact_rows_[ry]];  // a component's rows are hit rows
+        const float* s = snr_rows_[compact_rows_[ry]] + x_offset;  // a component's rows are hit rows
         for (int rx = bx; rx < bx + bw; ++rx) {
           if (lab[rx] != label) continue;
           const float value = s[rx];
@@ -1204,10 +1228,10 @@ void CentroidDetector::FindPeaks() {
             // A separator row, or none: no pixel of this component.
             if (qy < 0 || qy >= rows || compact_rows_[qy] < 0) continue;
             const int* qlab = labels_.ptr<int>(qy);
-            const float* qs = snr_rows_[compact_rows_[qy]];
+            const float* qs = snr_rows_[compact_rows_[qy]] + x_offset;
             for (int dx = -1; dx <= 1; ++dx) {
               const int qx = rx + dx;
-              if ((dx == 0 && dy == 0) || qx < 0 || qx >= width || qlab[qx] != label) continue;
+              if ((dx == 0 && dy == 0) || qx < 0 || qx >= cols || qlab[qx] != label) continue;
               const bool earlier = dy < 0 || (dy == 0 && dx < 0);
               if (qs[qx] > value || (earlier && qs[qx] == value)) {
                 is_max = false;
@@ -1217,7 +1241,7 @@ void CentroidDetector::FindPeaks() {
           }
           if (is_max) {
             Peak p;
-            p.x = rx;
+            p.x = rx + x_offset;
             p.y = compact_rows_[ry];
             p.snr = value;
             p.component = label;

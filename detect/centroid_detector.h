@@ -261,10 +261,12 @@ class CentroidDetector {
   std::vector<int> bin_index_;
   std::vector<float> bin_weight_;
   cv::Mat labels_;
-  std::vector<cv::Rect> boxes_;    // bounding box of each label (compact rows)
-  cv::Mat1b compact_mask_buffer_;  // the hit rows, bands apart (FindPeaks)
-  cv::Mat1i labels_buffer_;        // labels_ is its first rows
+  std::vector<cv::Rect> boxes_;    // bounding box of each label (compact rows and columns)
+  cv::Mat1b compact_mask_buffer_;  // the hit rows and columns, bands apart (FindPeaks)
+  cv::Mat1i labels_buffer_;        // labels_ is its top left
   std::vector<int> compact_rows_;  // frame row of each compact row (-1: separator)
+  std::vector<int> compact_cols_;  // frame column of each compact column (-1: separator)
+  std::vector<unsigned char> column_hit_;  // a hit row holds a hit in the column
   std::vector<Peak> peaks_;
   std::vector<const Peak*> neighbours_;
   PsfWindow window_;
