@@ -82,19 +82,51 @@ void CheckRange(const char* name, double value, double min, double max) {
 // filter then runs on its output padded with R copies of its end values on
 // each side (the frame's edge pixels repeated), so the taps need no clamps.
 // R = 0: any radius (beyond the unrolled ones).
+// The column filter at column x of the row whose taps are rows[0, 2 r].
+template <int R>
+__attribute__((always_inline)) inline float ColumnTaps(const std::uint16_t* const* rows,
+                                                       const float* half, int r, int x) {
+  if constexpr (R > 0) r = R;
+  float acc = half[0] * static_cast<float>(rows[r][x]);
+  for (int j = 1; j <= r; ++j) {
+    acc += half[j] *
+           static_cast<float>(static_cast<int>(rows[r - j][x]) + static_cast<int>(rows[r + j][x]));
+  }
+  return acc;
+}
+
 template <int R>
 __attribute__((always_inline)) inline void ColumnFilterU16Fixed(const std::uint16_t* const* rows,
                                                                 int width, const float* half,
                                                                 int radius,
                                                                 float* __restrict out) {
-  const int r = R > 0 ? R : radius;
+  for (int x = 0; x < width; ++x) out[x] = ColumnTaps<R>(rows, half, radius, x);
+}
+
+// The same for two consecutive rows from their 2 radius + 2 taps' rows:
+// each frame row is loaded once for both (the same sums, in the same
+// order, as two calls).
+template <int R>
+__attribute__((always_inline)) inline void ColumnFilterU16PairFixed(
+    const std::uint16_t* const* rows, int width, const float* half, int radius,
+    float* __restrict out0, float* __restrict out1) {
   for (int x = 0; x < width; ++x) {
-    float acc = half[0] * static_cast<float>(rows[r][x]);
-    for (int j = 1; j <= r; ++j) {
-      acc += half[j] * static_cast<float>(static_cast<int>(rows[r - j][x]) +
-                                          static_cast<int>(rows[r + j][x]));
-    }
-    out[x] = acc;
+    out0[x] = ColumnTaps<R>(rows, half, radius, x);
+    out1[x] = ColumnTaps<R>(rows + 1, half, radius, x);
+  }
+}
+
+IRTRACK_VECTOR_CLONES void ColumnFilterU16Pair(const std::uint16_t* const* rows, int width,
+                                               const float* half, int radius, float* out0,
+                                               float* out1) {
+  switch (radius) {
+    case 1: return ColumnFilterU16PairFixed<1>(rows, width, half, radius, out0, out1);
+    case 2: return ColumnFilterU16PairFixed<2>(rows, width, half, radius, out0, out1);
+    case 3: return ColumnFilterU16PairFixed<3>(rows, width, half, radius, out0, out1);
+    case 4: return ColumnFilterU16PairFixed<4>(rows, width, half, radius, out0, out1);
+    case 5: return ColumnFilterU16PairFixed<5>(rows, width, half, radius, out0, out1);
+    case 6: return ColumnFilterU16PairFixed<6>(rows, width, half, radius, out0, out1);
+    default: return ColumnFilterU16PairFixed<0>(rows, width, half, radius, out0, out1);
   }
 }
 
@@ -782,6 +814,27 @@ struct SnrRowInputs {
   float scale;  // sum of the 2-D kernel
 };
 
+// The row filter at x of a padded row.
+template <int R>
+__attribute__((always_inline)) inline float RowTaps(const float* row, const float* half, int r,
+                                                    int x) {
+  if constexpr (R > 0) r = R;
+  float filtered = half[0] * row[x];
+  for (int j = 1; j <= r; ++j) filtered += half[j] * (row[x - j] + row[x + j]);
+  return filtered;
+}
+
+// A pixel's SNR from its filtered value and the rows' values at it, the
+// background's weights gb, fb and the inverse noise's gq, fq.
+__attribute__((always_inline)) inline float PixelSnr(float filtered, float bin0, float bin1,
+                                                     float node0, float node1, float inflation,
+                                                     float gb, float fb, float gq, float fq,
+                                                     float scale) {
+  const float background = gb * bin0 + fb * bin1;
+  const float inverse_noise = (gq * node0 + fq * node1) * inflation;
+  return (filtered - scale * background) * inverse_noise;
+}
+
 template <int R>
 __attribute__((always_inline)) inline float FilteredSnrRowFixed(const float* __restrict padded,
                                                                 const float* half, int radius,
@@ -794,15 +847,74 @@ __attribute__((always_inline)) inline float FilteredSnrRowFixed(const float* __r
   float highest = -std::numeric_limits<float>::infinity();
 #pragma omp simd reduction(max : highest)
   for (int x = 0; x < width; ++x) {
-    float filtered = half[0] * row[x];
-    for (int j = 1; j <= r; ++j) filtered += half[j] * (row[x - j] + row[x + j]);
-    const float background = gb * b0[x] + in.fb * b1[x];
-    const float inverse_noise = (gq * q0[x] + in.fq * q1[x]) * inflation[x];
-    const float v = (filtered - in.scale * background) * inverse_noise;
+    const float v = PixelSnr(RowTaps<R>(row, half, r, x), b0[x], b1[x], q0[x], q1[x],
+                             inflation[x], gb, in.fb, gq, in.fq, in.scale);
     snr[x] = v;
     highest = std::max(highest, v);
   }
   return highest;
+}
+
+// The same for two rows that share the background, noise and inflation
+// rows (weights fb0, fq0 and fb1, fq1): those rows are loaded once for both
+// (the same operations per pixel as two calls). The rows' largest SNRs go
+// to highest[0], highest[1].
+template <int R>
+__attribute__((always_inline)) inline void FilteredSnrRowPairFixed(
+    const float* __restrict padded0, const float* __restrict padded1, const float* half,
+    int radius, const SnrRowInputs& in, float fb1, float fq1, int width, float* __restrict snr0,
+    float* __restrict snr1, float* highest) {
+  const int r = R > 0 ? R : radius;
+  const float gb0 = 1.0f - in.fb, gq0 = 1.0f - in.fq, gb1 = 1.0f - fb1, gq1 = 1.0f - fq1;
+  const float *b0 = in.b0, *b1 = in.b1, *q0 = in.q0, *q1 = in.q1, *inflation = in.inverse_inflation;
+  const float* row0 = padded0 + r;
+  const float* row1 = padded1 + r;
+  float h0 = -std::numeric_limits<float>::infinity(), h1 = h0;
+#pragma omp simd reduction(max : h0, h1)
+  for (int x = 0; x < width; ++x) {
+    const float bin0 = b0[x], bin1 = b1[x], node0 = q0[x], node1 = q1[x], inf = inflation[x];
+    const float v0 = PixelSnr(RowTaps<R>(row0, half, r, x), bin0, bin1, node0, node1, inf, gb0,
+                              in.fb, gq0, in.fq, in.scale);
+    const float v1 = PixelSnr(RowTaps<R>(row1, half, r, x), bin0, bin1, node0, node1, inf, gb1,
+                              fb1, gq1, fq1, in.scale);
+    snr0[x] = v0;
+    snr1[x] = v1;
+    h0 = std::max(h0, v0);
+    h1 = std::max(h1, v1);
+  }
+  highest[0] = h0;
+  highest[1] = h1;
+}
+
+IRTRACK_VECTOR_CLONES void FilteredSnrRowPair(const float* padded0, const float* padded1,
+                                              const float* half, int radius,
+                                              const SnrRowInputs& in, float fb1, float fq1,
+                                              int width, float* snr0, float* snr1,
+                                              float* highest) {
+  switch (radius) {
+    case 1:
+      return FilteredSnrRowPairFixed<1>(padded0, padded1, half, radius, in, fb1, fq1, width,
+                                        snr0, snr1, highest);
+    case 2:
+      return FilteredSnrRowPairFixed<2>(padded0, padded1, half, radius, in, fb1, fq1, width,
+                                        snr0, snr1, highest);
+    case 3:
+      return FilteredSnrRowPairFixed<3>(padded0, padded1, half, radius, in, fb1, fq1, width,
+                                        snr0, snr1, highest);
+    case 4:
+      return FilteredSnrRowPairFixed<4>(padded0, padded1, half, radius, in, fb1, fq1, width,
+                                        snr0, snr1, highest);
+    case 5:
+      return FilteredSnrRowPairFixed<5>(padded0, padded1, half, radius, in, fb1, fq1, width,
+                                        snr0, snr1, highest);
+    case 6:
+      return FilteredSnrRowPairFixed<6>(padded0, padded1, half, radius, in, fb1, fq1, width,
+                                        snr0, snr1, highest);
+    default:
+      // any radius
+      return FilteredSnrRowPairFixed<0>(padded0, padded1, half, radius, in, fb1, fq1, width,
+                                        snr0, snr1, highest);
+  }
 }
 
 IRTRACK_VECTOR_CLONES float FilteredSnrRow(const float* padded, const float* half, int radius,
@@ -918,7 +1030,13 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
       std::max(static_cast<size_t>(width) * sizeof(float) + kRowPhaseSpanBytes,
                (static_cast<size_t>(width) + 2 * radius) * sizeof(float) + kPaddedPhaseBytes);
   const size_t block = (row_bytes + 4095) / 4096 * 4096 / sizeof(float);  // floats
-  enum : int { kPaddedBlock = 0, kBinRowBlocks = 1, kInflationBlocks = 5, kNoiseBlocks = 7 };
+  enum : int {
+    kPaddedBlock = 0,
+    kPaddedBlock2 = 1,
+    kBinRowBlocks = 2,
+    kInflationBlocks = 6,
+    kNoiseBlocks = 8
+  };
   const size_t blocks = kNoiseBlocks + static_cast<size_t>(noise_rows) + height + 1;
   if (row_arena_floats_ < blocks * block) {
     // The old arena stays until the new one exists.
@@ -936,6 +1054,8 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   // row starts at the block and its centre tap lies further ahead).
   float* const padded_row =
       row_at(kPaddedBlock, std::max(0, kPaddedPhaseBytes - radius * static_cast<int>(sizeof(float))));
+  float* const padded_row2 = row_at(
+      kPaddedBlock2, std::max(0, kPaddedPhaseBytes + 128 - radius * static_cast<int>(sizeof(float))));
   float* const bin_rows[4] = {row_at(kBinRowBlocks, kBinRowPhaseBytes),
                               row_at(kBinRowBlocks + 1, kBinRowPhaseBytes + 128),
                               row_at(kBinRowBlocks + 2, kInflationPhaseBytes),
@@ -1011,57 +1131,58 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
     return row;
   };
   const float thr = static_cast<float>(options_.threshold_snr);
-  frame_rows_.resize(taps);
-  for (int y = 0; y < height; ++y) {
-    // The column filter on the frame's rows (the taps' rows, clamped at the
-    // top and bottom), padded with its end values for the row filter
-    // (FilteredSnrRow): the frame's pixels are converted in the column
-    // filter, and no ring of filtered rows passes through the caches.
-    for (int j = 0; j < taps; ++j) frame_rows_[j] = frame[std::clamp(y + j - radius, 0, height - 1)];
-    // The frame row kFramePrefetchRows below the newest tap is requested
-    // now: the column filter otherwise waits on the newest row's loads
-    // (the frame is no longer in L2 since the background pass).
-    if (const int ahead = y + radius + kFramePrefetchRows; ahead < height) {
-      PrefetchBytes(frame[ahead], width * sizeof(std::uint16_t));
-    }
-    ColumnFilterU16(frame_rows_.data(), width, kernel_.data() + radius, radius,
-                    padded_row + radius);
-    for (int j = 0; j < radius; ++j) {
-      padded_row[j] = padded_row[radius];
-      padded_row[radius + width + j] = padded_row[radius + width - 1];
-    }
-    // Background and noise rows: linear in y between rows of nodes that
-    // were interpolated in x once (two cached bin rows, all mesh rows).
+  frame_rows_.resize(taps + 1);
+  // Where row y interpolates the background and the noise from: linear in
+  // y between rows of nodes that were interpolated in x once (two cached
+  // bin rows, all mesh rows), the inflation inside or near an edge.
+  struct RowWeights {
+    int by0, by1, my0, my1;
+    float fy, mfy;
+    bool interior;
+  };
+  auto weights_of = [&](int y) {
+    RowWeights w;
     const double fy_bins = (y - bin_centre0) / bin;
-    const int by0 = std::clamp(static_cast<int>(std::floor(fy_bins)), 0, annulus_.rows - 1);
-    const int by1 = std::min(annulus_.rows - 1, by0 + 1);
-    const float fy = static_cast<float>(std::clamp(fy_bins - by0, 0.0, 1.0));
-    int my0, my1;
-    float mfy;
-    BackgroundMesh::Bracket(mesh_.node_y_px(), y, &my0, &my1, &mfy);
+    w.by0 = std::clamp(static_cast<int>(std::floor(fy_bins)), 0, annulus_.rows - 1);
+    w.by1 = std::min(annulus_.rows - 1, w.by0 + 1);
+    w.fy = static_cast<float>(std::clamp(fy_bins - w.by0, 0.0, 1.0));
+    BackgroundMesh::Bracket(mesh_.node_y_px(), y, &w.my0, &w.my1, &w.mfy);
+    w.interior = w.by0 >= interior_lo && w.by1 <= interior_hi;
+    return w;
+  };
+  auto inputs_of = [&](const RowWeights& w) {
     const float* inverse_inflation = interior_inverse_inflation;
-    if (!(by0 >= interior_lo && by1 <= interior_hi)) {
-      LerpRows(cached_inflation_row(by0), cached_inflation_row(by1), fy, width,
+    if (!w.interior) {
+      LerpRows(cached_inflation_row(w.by0), cached_inflation_row(w.by1), w.fy, width,
                inflation_row);
       ReciprocalRow(inflation_row, width, 1.0f);
       inverse_inflation = inflation_row;
     }
-    const float* b0 = cached_bin_row(by0);
-    const float* b1 = cached_bin_row(by1);
-    const SnrRowInputs inputs{b0, b1, fy,
-                              inverse_noise_row(my0), inverse_noise_row(my1), mfy,
-                              inverse_inflation, scale};
-    const float highest = FilteredSnrRow(padded_row, kernel_.data() + radius, radius, inputs, width,
-                                         free_slots_.back());
-    row_max_snr_[y] = highest;
-    // The calibration scales the threshold by >= 1: a row whose largest
-    // SNR is below threshold_snr holds no hit.
-    if (sample_row_[y] || highest > thr) {
-      snr_rows_[y] = free_slots_.back();
-      free_slots_.pop_back();
+    const float* b0 = cached_bin_row(w.by0);
+    const float* b1 = cached_bin_row(w.by1);
+    return SnrRowInputs{b0, b1, w.fy, inverse_noise_row(w.my0), inverse_noise_row(w.my1), w.mfy,
+                        inverse_inflation, scale};
+  };
+  // The column filter's output padded with its end values for the row
+  // filter (FilteredSnrRow).
+  auto pad = [&](float* padded) {
+    for (int j = 0; j < radius; ++j) {
+      padded[j] = padded[radius];
+      padded[radius + width + j] = padded[radius + width - 1];
     }
-    // A row of mesh cells complete: its calibration, then the slots of its
-    // sample rows that hold no hit are free.
+  };
+  // A row's SNR done: kept in its slot if it is a sample row or may hold a
+  // hit (the calibration scales the threshold by >= 1: a row whose largest
+  // SNR is below threshold_snr holds none), else the slot is free again.
+  // A row of mesh cells complete: its calibration, then the slots of its
+  // sample rows that hold no hit are free.
+  auto finish_row = [&](int y, float highest, float* slot) {
+    row_max_snr_[y] = highest;
+    if (sample_row_[y] || highest > thr) {
+      snr_rows_[y] = slot;
+    } else {
+      free_slots_.push_back(slot);
+    }
     if (y + 1 == cell_edge_y[calibrated_rows + 1]) {
       CalibrateCellRow(calibrated_rows);
       for (int q = cell_edge_y[calibrated_rows]; q <= y; ++q) {
@@ -1072,6 +1193,60 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
       }
       ++calibrated_rows;
     }
+  };
+  auto take_slot = [&] {
+    float* slot = free_slots_.back();
+    free_slots_.pop_back();
+    return slot;
+  };
+  for (int y = 0; y < height;) {
+    // The column filter on the frame's rows (the taps' rows, clamped at the
+    // top and bottom): the frame's pixels are converted in the column
+    // filter, and no ring of filtered rows passes through the caches. Two
+    // rows at a time where they share their background, noise and
+    // inflation rows (rows 2k + 1 and 2k + 2 share their bin rows): each
+    // frame row and each of those rows is loaded once for both.
+    const RowWeights w = weights_of(y);
+    RowWeights w1{};
+    const bool pair = y + 1 < height && [&] {
+      w1 = weights_of(y + 1);
+      return w1.by0 == w.by0 && w1.by1 == w.by1 && w1.my0 == w.my0 && w1.my1 == w.my1 &&
+             w.interior && w1.interior;
+    }();
+    const int rows = pair ? 2 : 1;
+    for (int j = 0; j < taps + rows - 1; ++j) {
+      frame_rows_[j] = frame[std::clamp(y + j - radius, 0, height - 1)];
+    }
+    // The frame rows kFramePrefetchRows below the newest tap are requested
+    // now: the column filter otherwise waits on the newest row's loads
+    // (the frame is no longer in L2 since the background pass).
+    for (int k = 0; k < rows; ++k) {
+      if (const int ahead = y + k + radius + kFramePrefetchRows; ahead < height) {
+        PrefetchBytes(frame[ahead], width * sizeof(std::uint16_t));
+      }
+    }
+    const SnrRowInputs inputs = inputs_of(w);
+    if (pair) {
+      ColumnFilterU16Pair(frame_rows_.data(), width, kernel_.data() + radius, radius,
+                          padded_row + radius, padded_row2 + radius);
+      pad(padded_row);
+      pad(padded_row2);
+      float* slot0 = take_slot();
+      float* slot1 = take_slot();
+      float highest[2];
+      FilteredSnrRowPair(padded_row, padded_row2, kernel_.data() + radius, radius, inputs, w1.fy,
+                         w1.mfy, width, slot0, slot1, highest);
+      finish_row(y, highest[0], slot0);
+      finish_row(y + 1, highest[1], slot1);
+    } else {
+      ColumnFilterU16(frame_rows_.data(), width, kernel_.data() + radius, radius,
+                      padded_row + radius);
+      pad(padded_row);
+      float* slot = take_slot();
+      finish_row(y, FilteredSnrRow(padded_row, kernel_.data() + radius, radius, inputs, width, slot),
+                 slot);
+    }
+    y += rows;
   }
 
   lap(&stage_times_.filter_rows_ms);
