@@ -414,50 +414,56 @@ __attribute__((target("arch=x86-64-v4"), always_inline)) inline __mmask16 InRang
 }
 
 // The same with AVX-512: the range test is a lane mask that drives masked
-// additions and a population count, 7 instructions per 16 values against
-// the blocks' 18 per 16.
+// additions and counts, 6 instructions per 16 values against the blocks'
+// 18 per 16. The offsets are taken as centre - value (a subtraction with
+// the load folded in), subtracted from the sums: the same sums.
 __attribute__((target("arch=x86-64-v4"))) void AccumulateClippedAvx512(
     const float* const* rows, int n_rows, int n, float centre, float half_range, ClipSums* sums) {
   const __m512 c = _mm512_set1_ps(centre);
   const __m512 hi = _mm512_set1_ps(half_range);
+  const __m512i one = _mm512_set1_epi32(1);
   __m512 s1a = _mm512_setzero_ps(), s1b = _mm512_setzero_ps();
   __m512 s2a = _mm512_setzero_ps(), s2b = _mm512_setzero_ps();
+  __m512i na = _mm512_setzero_si512(), nb = _mm512_setzero_si512();
   long long count = 0;
   float s1 = 0.0f, s2 = 0.0f;
   for (int r = 0; r < n_rows; ++r) {
     const float* values = rows[r];
     int x = 0;
     for (; x + 32 <= n; x += 32) {
-      const __m512 da = _mm512_sub_ps(_mm512_loadu_ps(values + x), c);
-      const __m512 db = _mm512_sub_ps(_mm512_loadu_ps(values + x + 16), c);
-      const __mmask16 ka = InRange(da, hi), kb = InRange(db, hi);
-      s1a = _mm512_mask_add_ps(s1a, ka, s1a, da);
-      s1b = _mm512_mask_add_ps(s1b, kb, s1b, db);
-      s2a = _mm512_mask3_fmadd_ps(da, da, s2a, ka);
-      s2b = _mm512_mask3_fmadd_ps(db, db, s2b, kb);
-      count += __builtin_popcount(static_cast<unsigned>(ka)) +
-               __builtin_popcount(static_cast<unsigned>(kb));
+      const __m512 ea = _mm512_sub_ps(c, _mm512_loadu_ps(values + x));
+      const __m512 eb = _mm512_sub_ps(c, _mm512_loadu_ps(values + x + 16));
+      const __mmask16 ka = InRange(ea, hi), kb = InRange(eb, hi);
+      s1a = _mm512_mask_sub_ps(s1a, ka, s1a, ea);
+      s1b = _mm512_mask_sub_ps(s1b, kb, s1b, eb);
+      s2a = _mm512_mask3_fmadd_ps(ea, ea, s2a, ka);
+      s2b = _mm512_mask3_fmadd_ps(eb, eb, s2b, kb);
+      na = _mm512_mask_add_epi32(na, ka, na, one);
+      nb = _mm512_mask_add_epi32(nb, kb, nb, one);
     }
     for (; x + 16 <= n; x += 16) {
-      const __m512 da = _mm512_sub_ps(_mm512_loadu_ps(values + x), c);
-      const __mmask16 ka = InRange(da, hi);
-      s1a = _mm512_mask_add_ps(s1a, ka, s1a, da);
-      s2a = _mm512_mask3_fmadd_ps(da, da, s2a, ka);
-      count += __builtin_popcount(static_cast<unsigned>(ka));
+      const __m512 ea = _mm512_sub_ps(c, _mm512_loadu_ps(values + x));
+      const __mmask16 ka = InRange(ea, hi);
+      s1a = _mm512_mask_sub_ps(s1a, ka, s1a, ea);
+      s2a = _mm512_mask3_fmadd_ps(ea, ea, s2a, ka);
+      na = _mm512_mask_add_epi32(na, ka, na, one);
     }
     AccumulateClippedTail(values, x, n, centre, half_range, &s1, &s2, &count);
   }
   // The lanes summed by hand: GCC 12's _mm512_reduce_add_ps trips
   // -Wuninitialized inside its own header.
   alignas(64) float l1[16], l2[16];
+  alignas(64) std::int32_t lanes[16];
   _mm512_store_ps(l1, _mm512_add_ps(s1a, s1b));
   _mm512_store_ps(l2, _mm512_add_ps(s2a, s2b));
+  _mm512_store_si512(lanes, _mm512_add_epi32(na, nb));
   for (int w = 8; w > 0; w /= 2) {
     for (int i = 0; i < w; ++i) {
       l1[i] += l1[i + w];
       l2[i] += l2[i + w];
     }
   }
+  for (int i = 0; i < 16; ++i) count += lanes[i];
   sums->sum += s1 + l1[0];
   sums->sum2 += s2 + l2[0];
   sums->count += static_cast<double>(count);
