@@ -10,6 +10,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <new>
@@ -20,6 +21,10 @@
 #include "core/vector_clones.h"
 #include "detect/float_block.h"
 #include "detect/psf_model.h"
+
+#if IRTRACK_X86_INTRINSICS
+#include <immintrin.h>
+#endif
 
 namespace irtrack::detect {
 
@@ -363,6 +368,8 @@ constexpr int kFramePrefetchRows = 4;
 // (the SNR rows it stores are at 0; MatchedFilterAndThreshold), and the
 // span they take beyond a row's width.
 constexpr int kPaddedPhaseBytes = 256;
+// Floats of padding on each side of the padded rows, at least.
+constexpr int kAlignedRowPad = 16;
 constexpr int kBinRowPhaseBytes = 512;
 constexpr int kInflationPhaseBytes = 768;
 constexpr int kNoisePhaseBytes = 1280;
@@ -917,6 +924,124 @@ IRTRACK_VECTOR_CLONES void FilteredSnrRowPair(const float* padded0, const float*
   }
 }
 
+#if IRTRACK_X86_INTRINSICS
+#pragma GCC diagnostic push
+// GCC 12's valignd intrinsic trips -Wmaybe-uninitialized on the undefined
+// pass-through operand inside its own header.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// The row filter's taps j = J..R at 16 pixels from three aligned blocks of
+// the padded row (p, a, n: pixels x - 16, x, x + 16): the shifted pixels
+// x -+ j come from lane shifts of them (valignd), not from loads at x -+ j,
+// each of which splits across two cache lines (an AVX-512 load that is not
+// 64-byte aligned takes two load slots: the unaligned taps bounded the
+// loop). The same operations as RowTaps.
+template <int J, int R>
+__attribute__((target("arch=x86-64-v4"), always_inline)) inline __m512 RowTapsAvx512(
+    __m512 p, __m512 a, __m512 n, const float* half, __m512 filtered) {
+  if constexpr (J > R) {
+    return filtered;
+  } else {
+    const __m512i pi = _mm512_castps_si512(p), ai = _mm512_castps_si512(a),
+                  ni = _mm512_castps_si512(n);
+    const __m512 left = _mm512_castsi512_ps(_mm512_alignr_epi32(ai, pi, 16 - J));
+    const __m512 right = _mm512_castsi512_ps(_mm512_alignr_epi32(ni, ai, J));
+    filtered = _mm512_fmadd_ps(_mm512_set1_ps(half[J]), _mm512_add_ps(left, right), filtered);
+    return RowTapsAvx512<J + 1, R>(p, a, n, half, filtered);
+  }
+}
+
+// FilteredSnrRowPairFixed for R <= 16 with AVX-512, for rows whose pixel 0
+// (padded + R) is 64-byte aligned and whose padding holds 16 readable
+// floats beyond R on each side (the arena's rows); the last width % 16
+// pixels by the plain loop.
+template <int R>
+__attribute__((target("arch=x86-64-v4"))) void FilteredSnrRowPairAvx512(
+    const float* padded0, const float* padded1, const float* half, const SnrRowInputs& in,
+    float fb1, float fq1, int width, float* snr0, float* snr1, float* highest) {
+  const float* row0 = padded0 + R;
+  const float* row1 = padded1 + R;
+  const __m512 h0 = _mm512_set1_ps(half[0]);
+  const __m512 gb0 = _mm512_set1_ps(1.0f - in.fb), fb0v = _mm512_set1_ps(in.fb);
+  const __m512 gq0 = _mm512_set1_ps(1.0f - in.fq), fq0v = _mm512_set1_ps(in.fq);
+  const __m512 gb1 = _mm512_set1_ps(1.0f - fb1), fb1v = _mm512_set1_ps(fb1);
+  const __m512 gq1 = _mm512_set1_ps(1.0f - fq1), fq1v = _mm512_set1_ps(fq1);
+  const __m512 scale = _mm512_set1_ps(in.scale);
+  __m512 m0 = _mm512_set1_ps(-std::numeric_limits<float>::infinity()), m1 = m0;
+  __m512 p0 = _mm512_load_ps(row0 - 16), a0 = _mm512_load_ps(row0);
+  __m512 p1 = _mm512_load_ps(row1 - 16), a1 = _mm512_load_ps(row1);
+  int x = 0;
+  for (; x + 16 <= width; x += 16) {
+    const __m512 n0 = _mm512_load_ps(row0 + x + 16), n1 = _mm512_load_ps(row1 + x + 16);
+    const __m512 f0 = RowTapsAvx512<1, R>(p0, a0, n0, half, _mm512_mul_ps(h0, a0));
+    const __m512 f1 = RowTapsAvx512<1, R>(p1, a1, n1, half, _mm512_mul_ps(h0, a1));
+    const __m512 bin0 = _mm512_loadu_ps(in.b0 + x), bin1 = _mm512_loadu_ps(in.b1 + x);
+    const __m512 node0 = _mm512_loadu_ps(in.q0 + x), node1 = _mm512_loadu_ps(in.q1 + x);
+    const __m512 inf = _mm512_loadu_ps(in.inverse_inflation + x);
+    const __m512 v0 = _mm512_mul_ps(
+        _mm512_fnmadd_ps(scale, _mm512_fmadd_ps(gb0, bin0, _mm512_mul_ps(fb0v, bin1)), f0),
+        _mm512_mul_ps(_mm512_fmadd_ps(gq0, node0, _mm512_mul_ps(fq0v, node1)), inf));
+    const __m512 v1 = _mm512_mul_ps(
+        _mm512_fnmadd_ps(scale, _mm512_fmadd_ps(gb1, bin0, _mm512_mul_ps(fb1v, bin1)), f1),
+        _mm512_mul_ps(_mm512_fmadd_ps(gq1, node0, _mm512_mul_ps(fq1v, node1)), inf));
+    _mm512_storeu_ps(snr0 + x, v0);
+    _mm512_storeu_ps(snr1 + x, v1);
+    m0 = _mm512_max_ps(m0, v0);
+    m1 = _mm512_max_ps(m1, v1);
+    p0 = a0;
+    a0 = n0;
+    p1 = a1;
+    a1 = n1;
+  }
+  alignas(64) float l0[16], l1[16];
+  _mm512_store_ps(l0, m0);
+  _mm512_store_ps(l1, m1);
+  float best0 = l0[0], best1 = l1[0];
+  for (int i = 1; i < 16; ++i) {
+    best0 = std::max(best0, l0[i]);
+    best1 = std::max(best1, l1[i]);
+  }
+  const float g0 = 1.0f - in.fb, g1 = 1.0f - fb1, q0w = 1.0f - in.fq, q1w = 1.0f - fq1;
+  for (; x < width; ++x) {
+    const float v0 = PixelSnr(RowTaps<R>(row0, half, R, x), in.b0[x], in.b1[x], in.q0[x],
+                              in.q1[x], in.inverse_inflation[x], g0, in.fb, q0w, in.fq, in.scale);
+    const float v1 = PixelSnr(RowTaps<R>(row1, half, R, x), in.b0[x], in.b1[x], in.q0[x],
+                              in.q1[x], in.inverse_inflation[x], g1, fb1, q1w, fq1, in.scale);
+    snr0[x] = v0;
+    snr1[x] = v1;
+    best0 = std::max(best0, v0);
+    best1 = std::max(best1, v1);
+  }
+  highest[0] = best0;
+  highest[1] = best1;
+}
+#pragma GCC diagnostic pop
+#endif
+
+// FilteredSnrRowPair, by FilteredSnrRowPairAvx512 where the CPU has
+// AVX-512 and the radius is one of its instances.
+void SnrRowPair(const float* padded0, const float* padded1, const float* half, int radius,
+                const SnrRowInputs& in, float fb1, float fq1, int width, float* snr0, float* snr1,
+                float* highest) {
+#if IRTRACK_X86_INTRINSICS
+  if (CpuHasX86_64V4() && radius <= 6) {
+    IRTRACK_CHECK(reinterpret_cast<std::uintptr_t>(padded0 + radius) % 64 == 0 &&
+                  reinterpret_cast<std::uintptr_t>(padded1 + radius) % 64 == 0)
+        << "the pair kernel's rows are not 64-byte aligned";
+    using Fn = void (*)(const float*, const float*, const float*, const SnrRowInputs&, float, float,
+                        int, float*, float*, float*);
+    static constexpr Fn kByRadius[] = {nullptr,
+                                       FilteredSnrRowPairAvx512<1>,
+                                       FilteredSnrRowPairAvx512<2>,
+                                       FilteredSnrRowPairAvx512<3>,
+                                       FilteredSnrRowPairAvx512<4>,
+                                       FilteredSnrRowPairAvx512<5>,
+                                       FilteredSnrRowPairAvx512<6>};
+    return kByRadius[radius](padded0, padded1, half, in, fb1, fq1, width, snr0, snr1, highest);
+  }
+#endif
+  FilteredSnrRowPair(padded0, padded1, half, radius, in, fb1, fq1, width, snr0, snr1, highest);
+}
+
 IRTRACK_VECTOR_CLONES float FilteredSnrRow(const float* padded, const float* half, int radius,
                                            const SnrRowInputs& in, int width, float* snr) {
   switch (radius) {
@@ -1054,6 +1179,9 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   // row starts at the block and its centre tap lies further ahead).
   float* const padded_row =
       row_at(kPaddedBlock, std::max(0, kPaddedPhaseBytes - radius * static_cast<int>(sizeof(float))));
+  // The padding: the row filter's radius, and at least the 16 floats the
+  // AVX-512 pair kernel reads on each side (FilteredSnrRowPairAvx512).
+  const int row_pad = std::max(radius, kAlignedRowPad);
   float* const padded_row2 = row_at(
       kPaddedBlock2, std::max(0, kPaddedPhaseBytes + 128 - radius * static_cast<int>(sizeof(float))));
   float* const bin_rows[4] = {row_at(kBinRowBlocks, kBinRowPhaseBytes),
@@ -1166,9 +1294,10 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   // The column filter's output padded with its end values for the row
   // filter (FilteredSnrRow).
   auto pad = [&](float* padded) {
-    for (int j = 0; j < radius; ++j) {
-      padded[j] = padded[radius];
-      padded[radius + width + j] = padded[radius + width - 1];
+    float* row = padded + radius;
+    for (int j = 1; j <= row_pad; ++j) {
+      row[-j] = row[0];
+      row[width - 1 + j] = row[width - 1];
     }
   };
   // A row's SNR done: kept in its slot if it is a sample row or may hold a
@@ -1234,7 +1363,7 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
       float* slot0 = take_slot();
       float* slot1 = take_slot();
       float highest[2];
-      FilteredSnrRowPair(padded_row, padded_row2, kernel_.data() + radius, radius, inputs, w1.fy,
+      SnrRowPair(padded_row, padded_row2, kernel_.data() + radius, radius, inputs, w1.fy,
                          w1.mfy, width, slot0, slot1, highest);
       finish_row(y, highest[0], slot0);
       finish_row(y + 1, highest[1], slot1);
@@ -1865,6 +1994,23 @@ std::vector<Detection> CentroidDetector::Detect(const cv::Mat1w& frame, const Fr
   lap(&stage_times_.measure_ms);
   return detections;
 }
+
+namespace internal {
+void SnrRowPairForTesting(bool portable, const float* row0, const float* row1, const float* half,
+                          int radius, const float* b0, const float* b1, const float fb[2],
+                          const float* q0, const float* q1, const float fq[2],
+                          const float* inverse_inflation, float scale, int width, float* snr0,
+                          float* snr1, float highest[2]) {
+  const SnrRowInputs in{b0, b1, fb[0], q0, q1, fq[0], inverse_inflation, scale};
+  if (portable) {
+    FilteredSnrRowPair(row0 - radius, row1 - radius, half, radius, in, fb[1], fq[1], width, snr0,
+                       snr1, highest);
+  } else {
+    SnrRowPair(row0 - radius, row1 - radius, half, radius, in, fb[1], fq[1], width, snr0, snr1,
+               highest);
+  }
+}
+}  // namespace internal
 
 std::vector<Detection> DetectCentroids(const cv::Mat1w& frame, const FrameInfo& info,
                                        const DetectOptions& options) {

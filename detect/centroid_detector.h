@@ -278,6 +278,21 @@ class CentroidDetector {
   int bin_px_ = 1;
 };
 
+namespace internal {
+// For tests: the matched filter's SNR of two rows that share their
+// background, noise and inflation rows, by the kernel this CPU's dispatch
+// picks (portable = false: on AVX-512, lane shifts of aligned loads) or by
+// the loop every CPU runs (portable = true). row0 and row1 are pixel 0 of
+// rows padded with at least max(radius, 16) floats on each side and 64-byte
+// aligned; b0, b1 the background rows (weights 1 - fb, fb of each row's),
+// q0, q1 the inverse noise rows (1 - fq, fq), highest[2] the rows' maxima.
+void SnrRowPairForTesting(bool portable, const float* row0, const float* row1, const float* half,
+                          int radius, const float* b0, const float* b1, const float fb[2],
+                          const float* q0, const float* q1, const float fq[2],
+                          const float* inverse_inflation, float scale, int width, float* snr0,
+                          float* snr1, float highest[2]);
+}  // namespace internal
+
 // Convenience: one frame with a temporary detector.
 std::vector<Detection> DetectCentroids(const cv::Mat1w& frame, const FrameInfo& info,
                                        const DetectOptions& options);

@@ -4,7 +4,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <random>
 
@@ -187,6 +189,57 @@ TEST(CentroidDetector, DetectionProbabilityAndFalseAlarms) {
 }
 
 // A noiseless frame is fitted exactly (the model is the renderer's).
+// The SNR rows of the pair kernel the CPU runs (AVX-512: lane shifts of
+// aligned loads) against the portable loop, for every unrolled radius and
+// the generic one, with a tail of width % 16 pixels: the same per-pixel
+// operations, so the same values to rounding.
+TEST(CentroidDetector, PairedSnrRowsMatchThePortableLoop) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<float> value(-50.0f, 3000.0f), positive(0.5f, 2.0f);
+  for (const int width : {1280, 1283, 37}) {
+    for (int radius = 1; radius <= 8; ++radius) {
+      constexpr int kPad = 64;  // floats each side, 256 bytes: pixel 0 stays 64-byte aligned
+      const int stride = (width + 2 * kPad + 15) / 16 * 16;  // rows 64-byte aligned
+      std::vector<float> padded(2 * stride + 16);
+      float* base = padded.data();
+      while (reinterpret_cast<std::uintptr_t>(base) % 64 != 0) ++base;
+      float* row0 = base + kPad;
+      float* row1 = row0 + stride;
+      for (float* row : {row0, row1}) {
+        for (int x = -kPad; x < width + kPad; ++x) row[x] = value(rng);
+      }
+      std::vector<float> half(radius + 1), b0(width), b1(width), q0(width), q1(width), inf(width);
+      for (float& h : half) h = positive(rng) / (radius + 1);
+      for (int x = 0; x < width; ++x) {
+        b0[x] = value(rng);
+        b1[x] = value(rng);
+        q0[x] = positive(rng) * 0.01f;
+        q1[x] = positive(rng) * 0.01f;
+        inf[x] = positive(rng);
+      }
+      const float fb[2] = {0.25f, 0.75f}, fq[2] = {0.3f, 0.31f};
+      std::vector<float> fast0(width), fast1(width), slow0(width), slow1(width);
+      float fast_max[2], slow_max[2];
+      internal::SnrRowPairForTesting(false, row0, row1, half.data(), radius, b0.data(), b1.data(),
+                                     fb, q0.data(), q1.data(), fq, inf.data(), 4.0f, width,
+                                     fast0.data(), fast1.data(), fast_max);
+      internal::SnrRowPairForTesting(true, row0, row1, half.data(), radius, b0.data(), b1.data(),
+                                     fb, q0.data(), q1.data(), fq, inf.data(), 4.0f, width,
+                                     slow0.data(), slow1.data(), slow_max);
+      for (int x = 0; x < width; ++x) {
+        ASSERT_NEAR(fast0[x], slow0[x], 1e-5f * (1.0f + std::fabs(slow0[x])))
+            << "width " << width << " radius " << radius << " x " << x;
+        ASSERT_NEAR(fast1[x], slow1[x], 1e-5f * (1.0f + std::fabs(slow1[x])))
+            << "width " << width << " radius " << radius << " x " << x;
+      }
+      EXPECT_EQ(fast_max[0], *std::max_element(fast0.begin(), fast0.end()));
+      EXPECT_EQ(fast_max[1], *std::max_element(fast1.begin(), fast1.end()));
+      EXPECT_NEAR(fast_max[0], slow_max[0], 1e-5f * (1.0f + std::fabs(slow_max[0])));
+      EXPECT_NEAR(fast_max[1], slow_max[1], 1e-5f * (1.0f + std::fabs(slow_max[1])));
+    }
+  }
+}
+
 TEST(CentroidDetector, NoiselessFrameIsExact) {
   std::mt19937_64 rng(1);
   SyntheticFrameSpec spec;
