@@ -31,7 +31,12 @@ namespace irtrack::detect {
 struct CurvatureScratch {
   cv::Mat1f clipped;
   std::vector<int> node_row, node_column, node_by, snapshot_row;
-  std::vector<float> node_half, node_ceiling, half_rows, ceiling_rows, lo, mid, hi, node_xx, node_yy, grid_xx, grid_yy, row_xx, row_yy;
+  // Per mesh row of nodes, at every bin column: the bins' clip half-width
+  // and the curvature's ceiling (cv::Mat: 64-byte aligned rows for bin rows
+  // of a multiple of 16).
+  cv::Mat1f half_rows, ceiling_rows;
+  cv::Mat1f sorted;  // the sorted columns (low, middle, high), padded (ClipBins)
+  std::vector<float> node_half, node_ceiling, node_xx, node_yy, grid_xx, grid_yy, row_xx, row_yy;
   std::vector<double> column_sums, snapshots, zero_row, psmall, pbig, excess;
 };
 
@@ -262,7 +267,10 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
     // live in a ring of 2 outer + 1 slots (bh if fewer), each computed
     // just before the first output row that needs it.
     const int slots = std::min(2 * outer + 1, bh);
-    row_sums->create(2 * slots, bw);
+    if (row_sums->rows != 2 * slots || row_sums->cols != bw) {
+      row_sums->create(2 * slots, bw);
+      *row_sums = 0.0f;
+    }
     int summed_through = -1;
     std::vector<const float*> rows(2 * static_cast<size_t>(outer) + 1);
     for (int by = 0; by < bh; ++by) {
@@ -278,7 +286,9 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
         rows[dy + hy] = (*row_sums)[(std::abs(dy) <= iy ? 0 : slots) + (by + dy) % slots];
       }
       const double n = RingBins(outer, hy, inner, iy);
-      SumRows(rows.data(), 2 * hy + 1, static_cast<float>(1.0 / n), x_lo, x_hi, (*annulus)[by]);
+      // Over every column, from 0 (aligned loads and stores; the edge
+      // columns' sums are zeros, their values replaced below).
+      SumRows(rows.data(), 2 * hy + 1, static_cast<float>(1.0 / n), 0, bw, (*annulus)[by]);
     }
   }
   // One value per pair of half-widths ((outer + 1)^2 of them), spread over
@@ -370,6 +380,9 @@ constexpr int kFramePrefetchRows = 4;
 constexpr int kPaddedPhaseBytes = 256;
 // Floats of padding on each side of the padded rows, at least.
 constexpr int kAlignedRowPad = 16;
+// Floats before and after each of ClipBins' sorted rows (one is read; 16
+// keep the rows 64-byte aligned).
+constexpr int kSortedPad = 16;
 constexpr int kBinRowPhaseBytes = 512;
 constexpr int kInflationPhaseBytes = 768;
 constexpr int kNoisePhaseBytes = 1280;
@@ -482,13 +495,12 @@ __attribute__((always_inline)) inline void ClipToMedianOfColumns(
   out[x] = std::clamp(row[x], m - half[x], m + half[x]);
 }
 
-// That for the 3 x 3 values around each x; columns 0 and n - 1 are done by
-// the caller.
+// That for the 3 x 3 values around each x in [0, n): the sorted columns
+// -1 and n are read (the caller's padding). From x = 0, so that the loads
+// at x and the stores are aligned with the rows.
 IRTRACK_VECTOR_CLONES void ClipToMedian9(const float* row, const float* lo, const float* mid,
                                          const float* hi, const float* half, int n, float* out) {
-  for (int x = 1; x < n - 1; ++x) {
-    ClipToMedianOfColumns(row, lo, mid, hi, half, x - 1, x, x + 1, out);
-  }
+  for (int x = 0; x < n; ++x) ClipToMedianOfColumns(row, lo, mid, hi, half, x - 1, x, x + 1, out);
 }
 
 // The bins the local background and its curvature are computed from, each
@@ -503,16 +515,17 @@ void ClipBins(const cv::Mat1f& bins, const BackgroundMesh& mesh, double clip_sig
   CurvatureScratch& cs = *scratch;
   const int bw = bins.cols, bh = bins.rows;
   cs.clipped.create(bh, bw);
-  cs.lo.resize(3 * static_cast<size_t>(bw));
-  cs.mid.resize(cs.lo.size());
-  cs.hi.resize(cs.lo.size());
+  // Each sorted row starts kSortedPad floats into its padded row, which
+  // holds the edge column repeated on each side (ClipToMedian9 reads x - 1
+  // and x + 1 at every column).
+  cs.sorted.create(3, bw + 2 * kSortedPad);
   const std::vector<float>& nx_px = mesh.node_x_px();
   const std::vector<float>& ny_px = mesh.node_y_px();
   const int cells_x = mesh.cells_x(), cells_y = mesh.cells_y();
   // Per mesh row of nodes, at every bin column (nearest node): the clip
   // half-width and the ceiling of the curvature's input (CorrectCurvature).
-  cs.half_rows.resize(static_cast<size_t>(cells_y) * bw);
-  cs.ceiling_rows.resize(cs.half_rows.size());
+  cs.half_rows.create(cells_y, bw);
+  cs.ceiling_rows.create(cells_y, bw);
   cs.node_column.resize(bw);
   for (int bx = 0, ni = 0; bx < bw; ++bx) {
     const double u_px = (bx + 0.5) * bin - 0.5;
@@ -529,8 +542,8 @@ void ClipBins(const cv::Mat1f& bins, const BackgroundMesh& mesh, double clip_sig
       cs.node_ceiling[ni] = static_cast<float>(mesh.level_dn()[k] +
                                                kCurvatureCeilingSpreads * mesh.level_spread_dn()[k]);
     }
-    float* half = cs.half_rows.data() + static_cast<size_t>(nj) * bw;
-    float* ceiling = cs.ceiling_rows.data() + static_cast<size_t>(nj) * bw;
+    float* half = cs.half_rows[nj];
+    float* ceiling = cs.ceiling_rows[nj];
     for (int bx = 0; bx < bw; ++bx) {
       half[bx] = cs.node_half[cs.node_column[bx]];
       ceiling[bx] = cs.node_ceiling[cs.node_column[bx]];
@@ -544,22 +557,21 @@ void ClipBins(const cv::Mat1f& bins, const BackgroundMesh& mesh, double clip_sig
     cs.node_row[by] = nj;
   }
   for (int by = 0; by < bh; ++by) {
-    const float* half = cs.half_rows.data() + static_cast<size_t>(cs.node_row[by]) * bw;
+    const float* half = cs.half_rows[cs.node_row[by]];
     const float* r0 = bins[std::max(0, by - 1)];
     const float* r1 = bins[by];
     const float* r2 = bins[std::min(bh - 1, by + 1)];
-    float* lo = cs.lo.data();
-    float* mid = cs.mid.data();
-    float* hi = cs.hi.data();
+    float* lo = cs.sorted[0] + kSortedPad;
+    float* mid = cs.sorted[1] + kSortedPad;
+    float* hi = cs.sorted[2] + kSortedPad;
     SortColumns3(r0, r1, r2, bw, lo, mid, hi);
-    float* out = cs.clipped[by];
-    if (bw >= 3) ClipToMedian9(r1, lo, mid, hi, half, bw, out);
-    // The first and last columns: the median of their 2 x 3 neighbourhood's
-    // 3 x 3 with the edge column repeated.
-    for (const int x : {0, bw - 1}) {
-      ClipToMedianOfColumns(r1, lo, mid, hi, half, std::max(0, x - 1), x,
-                            std::min(bw - 1, x + 1), out);
+    // The first and last columns take the median of their 2 x 3
+    // neighbourhood's 3 x 3 with the edge column repeated.
+    for (float* sorted : {lo, mid, hi}) {
+      sorted[-1] = sorted[0];
+      sorted[bw] = sorted[bw - 1];
     }
+    ClipToMedian9(r1, lo, mid, hi, half, bw, cs.clipped[by]);
   }
 }
 
@@ -610,9 +622,9 @@ void CorrectCurvature(const cv::Mat1f& bins, int inner, int outer, int bin, int 
   // core of a saturated plume, whose annulus it fills).
   int next = 0;  // the next node row
   for (int y = 0; y < bh && next < ny; ++y) {
-    const size_t row = static_cast<size_t>(cs.node_row[y]) * bw;
-    AddCappedRow(bins[y], (*annulus)[y], cs.half_rows.data() + row, cs.ceiling_rows.data() + row,
-                 bw, cs.column_sums.data());
+    const int nj = cs.node_row[y];
+    AddCappedRow(bins[y], (*annulus)[y], cs.half_rows[nj], cs.ceiling_rows[nj], bw,
+                 cs.column_sums.data());
     if (cs.snapshot_row[y]) {
       std::copy(cs.column_sums.begin(), cs.column_sums.end(),
                 cs.snapshots.begin() + static_cast<std::ptrdiff_t>(y % ring) * bw);
