@@ -185,6 +185,83 @@ IRTRACK_VECTOR_CLONES void BoxRowSums(const float* __restrict in, int x_lo, int 
   }
 }
 
+#if IRTRACK_X86_INTRINSICS
+#pragma GCC diagnostic push
+// GCC 12's valignd intrinsic trips -Wmaybe-uninitialized on the undefined
+// pass-through operand inside its own header.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// The offsets d = D..O of BoxRowSums at 16 columns from three aligned
+// blocks (p, a, n: columns x - 16, x, x + 16), the shifted columns from
+// lane shifts (an unaligned AVX-512 load splits across two cache lines):
+// d <= inner adds to the core, beyond to the ring; the same additions, in
+// the same order, as BoxRowSums.
+template <int D, int O>
+__attribute__((target("arch=x86-64-v4"), always_inline)) inline void BoxOffsetsAvx512(
+    __m512i p, __m512i a, __m512i n, int inner, __m512* core, __m512* ring) {
+  if constexpr (D <= O) {
+    const __m512 pair = _mm512_add_ps(_mm512_castsi512_ps(_mm512_alignr_epi32(a, p, 16 - D)),
+                                      _mm512_castsi512_ps(_mm512_alignr_epi32(n, a, D)));
+    if (D <= inner) {
+      *core = _mm512_add_ps(*core, pair);
+    } else {
+      *ring = _mm512_add_ps(*ring, pair);
+    }
+    BoxOffsetsAvx512<D + 1, O>(p, a, n, inner, core, ring);
+  }
+}
+
+// BoxRowSums of a row of `width` columns whose column 0 is 64-byte aligned
+// (as are ring_sum and box_sum), for outer = O <= 15: the aligned blocks
+// with a block on each side by lane shifts, the columns before and after
+// them by the blocks' loop.
+template <int O>
+__attribute__((target("arch=x86-64-v4"))) void BoxRowSumsAvx512(const float* in, int width,
+                                                                int x_lo, int x_hi, int inner,
+                                                                float* ring_sum, float* box_sum) {
+  const int first = std::min(x_hi, std::max(16, (x_lo + 15) / 16 * 16));
+  BoxRowSums(in, x_lo, first, inner, O, ring_sum, box_sum);
+  int x = first;
+  if (x + 32 <= width && x + 16 <= x_hi) {
+    __m512i p = _mm512_load_si512(in + x - 16), a = _mm512_load_si512(in + x);
+    for (; x + 32 <= width && x + 16 <= x_hi; x += 16) {
+      const __m512i n = _mm512_load_si512(in + x + 16);
+      __m512 core = _mm512_castsi512_ps(a), ring = _mm512_setzero_ps();
+      BoxOffsetsAvx512<1, O>(p, a, n, inner, &core, &ring);
+      _mm512_store_ps(ring_sum + x, ring);
+      _mm512_store_ps(box_sum + x, _mm512_add_ps(core, ring));
+      p = a;
+      a = n;
+    }
+  }
+  BoxRowSums(in, x, x_hi, inner, O, ring_sum, box_sum);
+}
+#pragma GCC diagnostic pop
+#endif
+
+// BoxRowSums, by BoxRowSumsAvx512 where the CPU has AVX-512, the rows are
+// aligned and outer is one of its instances.
+void BoxRowSumsOf(const float* in, [[maybe_unused]] int width, int x_lo, int x_hi, int inner, int outer,
+                  float* ring_sum, float* box_sum) {
+#if IRTRACK_X86_INTRINSICS
+  using Fn = void (*)(const float*, int, int, int, int, float*, float*);
+  static constexpr Fn kByOuter[] = {nullptr,
+                                    BoxRowSumsAvx512<1>,
+                                    BoxRowSumsAvx512<2>,
+                                    BoxRowSumsAvx512<3>,
+                                    BoxRowSumsAvx512<4>,
+                                    BoxRowSumsAvx512<5>,
+                                    BoxRowSumsAvx512<6>,
+                                    BoxRowSumsAvx512<7>,
+                                    BoxRowSumsAvx512<8>};
+  const auto aligned = [](const float* q) { return reinterpret_cast<std::uintptr_t>(q) % 64 == 0; };
+  if (CpuHasX86_64V4() && outer >= 1 && outer <= 8 && aligned(in) && aligned(ring_sum) &&
+      aligned(box_sum)) {
+    return kByOuter[outer](in, width, x_lo, x_hi, inner, ring_sum, box_sum);
+  }
+#endif
+  BoxRowSums(in, x_lo, x_hi, inner, outer, ring_sum, box_sum);
+}
+
 // out[x] = (sum of the n rows) * scale. The sums of four blocks of 8
 // columns stay in registers over all the rows: four independent chains of
 // additions, so none waits out the latency of the one before (one
@@ -277,8 +354,8 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
       while (summed_through < std::min(bh - 1, by + outer)) {
         ++summed_through;
         const int slot = summed_through % slots;
-        BoxRowSums(means[summed_through], x_lo, x_hi, inner, outer, (*row_sums)[slot],
-                   (*row_sums)[slots + slot]);
+        BoxRowSumsOf(means[summed_through], bw, x_lo, x_hi, inner, outer, (*row_sums)[slot],
+                     (*row_sums)[slots + slot]);
       }
       const int hy = FittingHalfWidth(by, bh, outer);
       const int iy = std::min(inner, hy);
@@ -2020,6 +2097,15 @@ void SnrRowPairForTesting(bool portable, const float* row0, const float* row1, c
   } else {
     SnrRowPair(row0 - radius, row1 - radius, half, radius, in, fb[1], fq[1], width, snr0, snr1,
                highest);
+  }
+}
+
+void BoxRowSumsForTesting(bool portable, const float* in, int width, int x_lo, int x_hi, int inner,
+                          int outer, float* ring_sum, float* box_sum) {
+  if (portable) {
+    BoxRowSums(in, x_lo, x_hi, inner, outer, ring_sum, box_sum);
+  } else {
+    BoxRowSumsOf(in, width, x_lo, x_hi, inner, outer, ring_sum, box_sum);
   }
 }
 }  // namespace internal

@@ -291,6 +291,13 @@ void SnrRowPairForTesting(bool portable, const float* row0, const float* row1, c
                           const float* q0, const float* q1, const float fq[2],
                           const float* inverse_inflation, float scale, int width, float* snr0,
                           float* snr1, float highest[2]);
+
+// For tests: the local background's row box sums (the ring's columns at
+// distances (inner, outer] and the whole box of half-width outer) over
+// columns [x_lo, x_hi) of a row of `width` columns, by the kernel this CPU's
+// dispatch picks or (portable) by the loop every CPU runs.
+void BoxRowSumsForTesting(bool portable, const float* in, int width, int x_lo, int x_hi, int inner,
+                          int outer, float* ring_sum, float* box_sum);
 }  // namespace internal
 
 // Convenience: one frame with a temporary detector.

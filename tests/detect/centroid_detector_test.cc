@@ -240,6 +240,42 @@ TEST(CentroidDetector, PairedSnrRowsMatchThePortableLoop) {
   }
 }
 
+// The local background's box sums by the kernel the CPU runs (AVX-512:
+// lane shifts of aligned loads) against the portable loop: the same
+// additions in the same order, so the same bits, for every unrolled outer
+// half-width, rows that are not a multiple of 16 and ranges that start and
+// end anywhere.
+TEST(CentroidDetector, BoxRowSumsMatchThePortableLoop) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<float> value(-100.0f, 5000.0f);
+  for (const int width : {640, 643, 40}) {
+    std::vector<float> storage(width + 16);
+    float* in = storage.data();
+    while (reinterpret_cast<std::uintptr_t>(in) % 64 != 0) ++in;
+    for (int x = 0; x < width; ++x) in[x] = value(rng);
+    for (int outer = 1; outer <= 9; ++outer) {
+      for (int inner = 0; inner < outer; ++inner) {
+        for (const int x_lo : {outer, outer + 5}) {
+          const int x_hi = width - outer - (x_lo - outer);
+          if (x_hi <= x_lo) continue;
+          std::vector<float> out(4 * (width + 16) + 16, -1.0f);
+          float* ring = out.data();
+          while (reinterpret_cast<std::uintptr_t>(ring) % 64 != 0) ++ring;
+          float* box = ring + (width + 15) / 16 * 16;
+          float* ring2 = box + (width + 15) / 16 * 16;
+          float* box2 = ring2 + (width + 15) / 16 * 16;
+          internal::BoxRowSumsForTesting(false, in, width, x_lo, x_hi, inner, outer, ring, box);
+          internal::BoxRowSumsForTesting(true, in, width, x_lo, x_hi, inner, outer, ring2, box2);
+          for (int x = 0; x < width; ++x) {
+            ASSERT_EQ(ring[x], ring2[x]) << width << " " << inner << " " << outer << " x " << x;
+            ASSERT_EQ(box[x], box2[x]) << width << " " << inner << " " << outer << " x " << x;
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(CentroidDetector, NoiselessFrameIsExact) {
   std::mt19937_64 rng(1);
   SyntheticFrameSpec spec;
