@@ -550,16 +550,18 @@ double BackgroundMesh::NoiseAt(double u_px, double v_px) const {
   return Interpolate(noise_dn_, u_px, v_px);
 }
 
-void BinMeans(const cv::Mat1w& frame, int bin_px, cv::Mat1f* means, std::vector<float>* scratch) {
-  const int bw = (frame.cols + bin_px - 1) / bin_px;
-  const int bh = (frame.rows + bin_px - 1) / bin_px;
-  means->create(bh, bw);
-  scratch->assign(frame.cols, 0.0f);
+namespace {
+
+// Rows [by_begin, by_end) of BinMeans' means (created by the caller;
+// `scratch` holds frame.cols floats).
+void BinRows(const cv::Mat1w& frame, int bin_px, int by_begin, int by_end, cv::Mat1f* means,
+             std::vector<float>* scratch) {
+  const int bw = means->cols;
   float* acc = scratch->data();
   const int full = frame.cols / bin_px;  // bins with all bin_px columns
   if (bin_px == 2) {
     // The detector's default: two rows at a time, integer sums.
-    for (int by = 0; by < bh; ++by) {
+    for (int by = by_begin; by < by_end; ++by) {
       const int y0 = 2 * by;
       float* out = (*means)[by];
       if (const int ahead = y0 + kBinPrefetchRows; ahead + 1 < frame.rows) {
@@ -578,7 +580,7 @@ void BinMeans(const cv::Mat1w& frame, int bin_px, cv::Mat1f* means, std::vector<
     }
     return;
   }
-  for (int by = 0; by < bh; ++by) {
+  for (int by = by_begin; by < by_end; ++by) {
     const int y0 = by * bin_px;
     const int y1 = std::min(frame.rows, y0 + bin_px);
     std::fill(scratch->begin(), scratch->end(), 0.0f);
@@ -596,10 +598,28 @@ void BinMeans(const cv::Mat1w& frame, int bin_px, cv::Mat1f* means, std::vector<
   }
 }
 
-void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, int bin_px,
-                                const BackgroundOptions& options, BackgroundMesh* mesh) {
-  IRTRACK_CHECK(mesh != nullptr);
-  if (bins.empty() || frame.empty()) throw InputError("background estimation: empty frame");
+// Creates BinMeans' image of the frame (its rows are not yet computed).
+void CreateBins(const cv::Mat1w& frame, int bin_px, cv::Mat1f* means,
+                std::vector<float>* scratch) {
+  means->create((frame.rows + bin_px - 1) / bin_px, (frame.cols + bin_px - 1) / bin_px);
+  scratch->assign(frame.cols, 0.0f);
+}
+
+}  // namespace
+
+void BinMeans(const cv::Mat1w& frame, int bin_px, cv::Mat1f* means, std::vector<float>* scratch) {
+  CreateBins(frame, bin_px, means, scratch);
+  BinRows(frame, bin_px, 0, means->rows, means, scratch);
+}
+
+void EstimateBackgroundAndBins(const cv::Mat1w& frame, const BackgroundOptions& options,
+                               cv::Mat1f* bins_out, std::vector<float>* scratch,
+                               BackgroundMesh* mesh) {
+  IRTRACK_CHECK(mesh != nullptr && bins_out != nullptr && scratch != nullptr);
+  if (frame.empty()) throw InputError("background estimation: empty frame");
+  const int bin_px = options.bin_px;
+  CreateBins(frame, bin_px, bins_out, scratch);
+  const cv::Mat1f& bins = *bins_out;
   const int width_px = frame.cols;
   const int height_px = frame.rows;
   const int bw = bins.cols;
@@ -643,6 +663,9 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
   std::vector<const float*>& cell_rows = mesh->cell_rows_;
   const int grid = std::max(1, static_cast<int>(std::sqrt(double(kStartSubsetSize))));
   for (int j = 0; j < ny; ++j) {
+    // This row of cells' bins, then its statistics while the frame rows
+    // and the bins are still in cache.
+    BinRows(frame, bin_px, mesh->edge_y_bins_[j], mesh->edge_y_bins_[j + 1], bins_out, scratch);
     for (int i = 0; i < nx; ++i) {
       const int bx0 = mesh->edge_x_bins_[i], bx1 = mesh->edge_x_bins_[i + 1];
       const int by0 = mesh->edge_y_bins_[j], by1 = mesh->edge_y_bins_[j + 1];
@@ -650,11 +673,9 @@ void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, i
       // The next cell's bins are requested now (32 rows of 128 B, apart in
       // memory: the clipping passes over this cell otherwise start each
       // row on a miss; -0.02 to -0.045 ms per frame in interleaved runs).
-      if (const int ni = i + 1 < nx ? i + 1 : 0, nj = i + 1 < nx ? j : j + 1; nj < ny) {
-        const int nbx0 = mesh->edge_x_bins_[ni], nbx1 = mesh->edge_x_bins_[ni + 1];
-        for (int y = mesh->edge_y_bins_[nj]; y < mesh->edge_y_bins_[nj + 1]; ++y) {
-          PrefetchBytes(bins[y] + nbx0, (nbx1 - nbx0) * sizeof(float));
-        }
+      if (i + 1 < nx) {
+        const int nbx0 = mesh->edge_x_bins_[i + 1], nbx1 = mesh->edge_x_bins_[i + 2];
+        for (int y = by0; y < by1; ++y) PrefetchBytes(bins[y] + nbx0, (nbx1 - nbx0) * sizeof(float));
       }
       // Median and MAD of an evenly spread subset start the clipping.
       subset.clear();
@@ -736,8 +757,7 @@ void EstimateBackground(const cv::Mat1w& frame, const BackgroundOptions& options
                         BackgroundMesh* mesh) {
   if (frame.empty()) throw InputError("background estimation: empty frame");
   IRTRACK_CHECK(mesh != nullptr);
-  BinMeans(frame, options.bin_px, &mesh->bins_, &mesh->scratch_);
-  EstimateBackgroundFromBins(frame, mesh->bins_, options.bin_px, options, mesh);
+  EstimateBackgroundAndBins(frame, options, &mesh->bins_, &mesh->bin_scratch_, mesh);
 }
 
 }  // namespace irtrack::detect

@@ -66,8 +66,8 @@ class BackgroundMesh {
 
  private:
   friend void EstimateBackground(const cv::Mat1w&, const BackgroundOptions&, BackgroundMesh*);
-  friend void EstimateBackgroundFromBins(const cv::Mat1w&, const cv::Mat1f&, int,
-                                         const BackgroundOptions&, BackgroundMesh*);
+  friend void EstimateBackgroundAndBins(const cv::Mat1w&, const BackgroundOptions&, cv::Mat1f*,
+                                        std::vector<float>*, BackgroundMesh*);
   double Interpolate(const std::vector<float>& values, double u_px, double v_px) const;
 
   int cells_x_ = 0;
@@ -83,6 +83,7 @@ class BackgroundMesh {
   std::vector<int> edge_y_bins_;
   int bin_px_ = 0;
   cv::Mat1f bins_;
+  std::vector<float> bin_scratch_;
   std::vector<float> scratch_;
   std::vector<float> scratch2_;
   std::vector<float> scratch3_;
@@ -94,10 +95,12 @@ class BackgroundMesh {
 void EstimateBackground(const cv::Mat1w& frame, const BackgroundOptions& options,
                         BackgroundMesh* mesh);
 
-// The same with the frame's bin means already computed (BinMeans with
-// bin_px).
-void EstimateBackgroundFromBins(const cv::Mat1w& frame, const cv::Mat1f& bins, int bin_px,
-                                const BackgroundOptions& options, BackgroundMesh* mesh);
+// The same, also filling `bins` with the frame's bin means (BinMeans with
+// options.bin_px; `scratch` is reused): each row of cells' statistics run
+// right after its rows of bins, while those frame rows and bins are in
+// cache.
+void EstimateBackgroundAndBins(const cv::Mat1w& frame, const BackgroundOptions& options,
+                               cv::Mat1f* bins, std::vector<float>* scratch, BackgroundMesh* mesh);
 
 // Means of bin_px x bin_px blocks (edge blocks may be partial), as a
 // ceil(rows / bin_px) x ceil(cols / bin_px) image; `scratch` is reused.

@@ -2046,9 +2046,7 @@ std::vector<Detection> CentroidDetector::Detect(const cv::Mat1w& frame, const Fr
   StageClock lap;
   // The bins serve both the noise mesh and the matched filter's local
   // background (one pass over the frame).
-  BinMeans(frame, options_.background.bin_px, &bin_means_, &bin_scratch_);
-  EstimateBackgroundFromBins(frame, bin_means_, options_.background.bin_px, options_.background,
-                             &mesh_);
+  EstimateBackgroundAndBins(frame, options_.background, &bin_means_, &bin_scratch_, &mesh_);
   lap(&stage_times_.background_ms);
   MatchedFilterAndThreshold(frame, info.psf_sigma_px);
   // The excluded pixels leave the threshold mask before the components are
