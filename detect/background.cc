@@ -21,11 +21,11 @@ namespace irtrack::detect {
 
 namespace {
 
-// Size of the subset whose median and MAD start the clipping: a 7 x 7 grid
+// Side of the grid whose median and MAD start the clipping: a 7 x 7 grid
 // gives the scale to ~15 %; each clipping pass then shrinks the error of a
 // truncation-corrected rms several-fold, so clip_iterations = 2 converges
 // to well below the 2 % statistical error of a cell.
-constexpr int kStartSubsetSize = 49;
+constexpr int kStartGrid = 7;
 // MAD of a unit Gaussian: Phi^-1(3/4).
 constexpr double kMadToSigma = 1.482602218505602;
 // Smallest cell that still gives a usable noise estimate.
@@ -661,7 +661,7 @@ void EstimateBackgroundAndBins(const cv::Mat1w& frame, const BackgroundOptions& 
   std::vector<float>& differences = mesh->scratch2_;
   std::vector<float>& values = mesh->scratch3_;
   std::vector<const float*>& cell_rows = mesh->cell_rows_;
-  const int grid = std::max(1, static_cast<int>(std::sqrt(double(kStartSubsetSize))));
+  constexpr int grid = kStartGrid;  // a constant: its divisions are multiplications
   for (int j = 0; j < ny; ++j) {
     // This row of cells' bins, then its statistics while the frame rows
     // and the bins are still in cache.
@@ -678,10 +678,12 @@ void EstimateBackgroundAndBins(const cv::Mat1w& frame, const BackgroundOptions& 
         for (int y = by0; y < by1; ++y) PrefetchBytes(bins[y] + nbx0, (nbx1 - nbx0) * sizeof(float));
       }
       // Median and MAD of an evenly spread subset start the clipping.
-      subset.clear();
+      subset.resize(grid * grid);
+      int column[grid];
+      for (int b = 0; b < grid; ++b) column[b] = bx0 + (2 * b + 1) * cw / (2 * grid);
       for (int a = 0; a < grid; ++a) {
-        const int y = by0 + (2 * a + 1) * ch / (2 * grid);
-        for (int b = 0; b < grid; ++b) subset.push_back(bins(y, bx0 + (2 * b + 1) * cw / (2 * grid)));
+        const float* row = bins[by0 + (2 * a + 1) * ch / (2 * grid)];
+        for (int b = 0; b < grid; ++b) subset[a * grid + b] = row[column[b]];
       }
       double start, start_scale;
       MedianAndScale(&subset, &start, &start_scale);
@@ -716,13 +718,13 @@ void EstimateBackgroundAndBins(const cv::Mat1w& frame, const BackgroundOptions& 
         // The median and MAD of an evenly spread subset of them start the
         // clipping (taken from the differences: the frame's pixels are read
         // once).
-        differences.clear();
+        differences.resize(grid * grid);
+        int offset[grid];
+        for (int b = 0; b < grid; ++b) offset[b] = (2 * b + 1) * row_length / (2 * grid);
         for (int a = 0; a < grid; ++a) {
           const int m = std::min(sampled_rows - 1, (2 * a + 1) * sampled_rows / (2 * grid));
-          for (int b = 0; b < grid; ++b) {
-            differences.push_back(values[static_cast<size_t>(m) * row_length +
-                                         (2 * b + 1) * row_length / (2 * grid)]);
-          }
+          const float* row = values.data() + static_cast<size_t>(m) * row_length;
+          for (int b = 0; b < grid; ++b) differences[a * grid + b] = row[offset[b]];
         }
         double d_start, d_scale;
         MedianAndScale(&differences, &d_start, &d_scale);
