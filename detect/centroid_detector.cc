@@ -211,29 +211,35 @@ __attribute__((target("arch=x86-64-v4"), always_inline)) inline void BoxOffsetsA
 }
 
 // BoxRowSums of a row of `width` columns whose column 0 is 64-byte aligned
-// (as are ring_sum and box_sum), for outer = O <= 15: the aligned blocks
-// with a block on each side by lane shifts, the columns before and after
-// them by the blocks' loop.
+// (as are ring_sum and box_sum), for outer = O <= 15: aligned blocks of 16
+// columns, the blocks beyond the row's ends taken as zeros (they reach only
+// columns outside [x_lo, x_hi), whose lanes are not stored); the columns
+// from the first block whose right neighbour is partial by the blocks'
+// loop.
 template <int O>
 __attribute__((target("arch=x86-64-v4"))) void BoxRowSumsAvx512(const float* in, int width,
                                                                 int x_lo, int x_hi, int inner,
                                                                 float* ring_sum, float* box_sum) {
-  const int first = std::min(x_hi, std::max(16, (x_lo + 15) / 16 * 16));
-  BoxRowSums(in, x_lo, first, inner, O, ring_sum, box_sum);
-  int x = first;
-  if (x + 32 <= width && x + 16 <= x_hi) {
-    __m512i p = _mm512_load_si512(in + x - 16), a = _mm512_load_si512(in + x);
-    for (; x + 32 <= width && x + 16 <= x_hi; x += 16) {
-      const __m512i n = _mm512_load_si512(in + x + 16);
+  int x = x_lo / 16 * 16;
+  // A block whose right neighbour is whole or lies beyond the row's end.
+  auto vector_block = [&](int b) { return b < x_hi && (b + 32 <= width || b + 16 == width); };
+  if (vector_block(x)) {
+    __m512i p = x >= 16 ? _mm512_load_si512(in + x - 16) : _mm512_setzero_si512();
+    __m512i a = _mm512_load_si512(in + x);
+    for (; vector_block(x); x += 16) {
+      const __m512i n = x + 16 < width ? _mm512_load_si512(in + x + 16) : _mm512_setzero_si512();
       __m512 core = _mm512_castsi512_ps(a), ring = _mm512_setzero_ps();
       BoxOffsetsAvx512<1, O>(p, a, n, inner, &core, &ring);
-      _mm512_store_ps(ring_sum + x, ring);
-      _mm512_store_ps(box_sum + x, _mm512_add_ps(core, ring));
+      // The lanes of columns in [x_lo, x_hi).
+      const int lo = std::max(0, x_lo - x), hi = std::min(16, x_hi - x);
+      const __mmask16 keep = static_cast<__mmask16>(((1u << hi) - 1u) & ~((1u << lo) - 1u));
+      _mm512_mask_store_ps(ring_sum + x, keep, ring);
+      _mm512_mask_store_ps(box_sum + x, keep, _mm512_add_ps(core, ring));
       p = a;
       a = n;
     }
   }
-  BoxRowSums(in, x, x_hi, inner, O, ring_sum, box_sum);
+  BoxRowSums(in, std::max(x, x_lo), x_hi, inner, O, ring_sum, box_sum);
 }
 #pragma GCC diagnostic pop
 #endif
