@@ -868,21 +868,64 @@ IRTRACK_VECTOR_CLONES void InterpolateRow(const BackgroundMesh& mesh,
 // (x = 2k + 0.5) to every pixel of a row, constant beyond the first and
 // last centres: the weights are 3/4 and 1/4 in turn, so no gather is
 // needed. Equal to InterpolateWithWeights for bin 2.
-IRTRACK_VECTOR_CLONES void UpsampleBins2(const float* __restrict values, int count, int width,
-                                         float* __restrict row) {
+// Pixels 2k + 1 and 2k + 2 for k in [k_begin, k_end): between centres k
+// and k + 1.
+__attribute__((always_inline)) inline void UpsamplePairs2(const float* __restrict values,
+                                                          int k_begin, int k_end,
+                                                          float* __restrict row) {
+  float* __restrict out = row + 1;
+  for (int k = k_begin; k < k_end; ++k) {
+    const float a = values[k], b = values[k + 1];
+    out[2 * k] = 0.75f * a + 0.25f * b;
+    out[2 * k + 1] = 0.25f * a + 0.75f * b;
+  }
+}
+
+#if IRTRACK_X86_INTRINSICS
+#pragma GCC diagnostic push
+// GCC 12's permute intrinsic trips -Wmaybe-uninitialized on the undefined
+// pass-through operand inside its own header.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// Pixels [16, 16 + 16 blocks) of UpsampleBins2 with AVX-512, each block of
+// 16 pixels stored aligned (row 64-byte aligned) from one load of the ten
+// centres it lies between, permuted: the portable loop's pairs start at
+// pixel 1, so all its stores split across cache lines. The same
+// operations per pixel (contracted as GCC contracts UpsamplePairs2).
+// Returns the number of blocks done.
+__attribute__((target("arch=x86-64-v4"))) int UpsampleBins2Avx512(const float* values, int count,
+                                                                  int pairs, float* row) {
+  // Pixel x + i, x = 16 b: centres k = x / 2 - 1 + ceil(i / 2) and k + 1.
+  const __m512i first = _mm512_setr_epi32(0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8);
+  const __m512i second = _mm512_add_epi32(first, _mm512_set1_epi32(1));
+  const __m512 wa = _mm512_setr_ps(0.25f, 0.75f, 0.25f, 0.75f, 0.25f, 0.75f, 0.25f, 0.75f, 0.25f,
+                                   0.75f, 0.25f, 0.75f, 0.25f, 0.75f, 0.25f, 0.75f);
+  const __m512 wb = _mm512_setr_ps(0.75f, 0.25f, 0.75f, 0.25f, 0.75f, 0.25f, 0.75f, 0.25f, 0.75f,
+                                   0.25f, 0.75f, 0.25f, 0.75f, 0.25f, 0.75f, 0.25f);
+  int blocks = 0;
+  // Block b needs centres x / 2 - 1 .. x / 2 + 14 < count and its last
+  // pixel x + 15 <= 2 pairs.
+  for (int x = 16; x / 2 + 14 < count && x + 15 <= 2 * pairs; x += 16, ++blocks) {
+    const __m512 centres = _mm512_loadu_ps(values + x / 2 - 1);
+    const __m512 a = _mm512_permutexvar_ps(first, centres);
+    const __m512 b = _mm512_permutexvar_ps(second, centres);
+    _mm512_store_ps(row + x, _mm512_fmadd_ps(wa, a, _mm512_mul_ps(wb, b)));
+  }
+  return blocks;
+}
+#pragma GCC diagnostic pop
+#endif
+
+IRTRACK_VECTOR_CLONES void UpsampleBins2Portable(const float* __restrict values, int count,
+                                                 int width, float* __restrict row, int k_skip_begin,
+                                                 int k_skip_end) {
   if (count < 2) {
     for (int x = 0; x < width; ++x) row[x] = values[0];
     return;
   }
   row[0] = values[0];
-  // Pixels 2k + 1 and 2k + 2 lie between centres k and k + 1.
   const int pairs = std::min(count - 1, (width - 1) / 2);
-  float* __restrict out = row + 1;
-  for (int k = 0; k < pairs; ++k) {
-    const float a = values[k], b = values[k + 1];
-    out[2 * k] = 0.75f * a + 0.25f * b;
-    out[2 * k + 1] = 0.25f * a + 0.75f * b;
-  }
+  UpsamplePairs2(values, 0, std::min(pairs, k_skip_begin), row);
+  UpsamplePairs2(values, std::max(0, k_skip_end), pairs, row);
   for (int x = 2 * pairs + 1; x < width; ++x) {
     // Beyond the last centre (or the odd last pixel before it).
     const double t = (x - 0.5) / 2.0;
@@ -890,6 +933,19 @@ IRTRACK_VECTOR_CLONES void UpsampleBins2(const float* __restrict values, int cou
     const float f = static_cast<float>(std::min(1.0, t - k));
     row[x] = values[k] + f * (values[k + 1] - values[k]);
   }
+}
+
+void UpsampleBins2(const float* values, int count, int width, float* row) {
+#if IRTRACK_X86_INTRINSICS
+  if (CpuHasX86_64V4() && count >= 2 && reinterpret_cast<std::uintptr_t>(row) % 64 == 0) {
+    // Pixels [16, 16 + 16 blocks) hold pairs k in [8, 7 + 8 blocks) and
+    // one pixel of pairs 7 and 7 + 8 blocks: the portable loop does those.
+    const int pairs = std::min(count - 1, (width - 1) / 2);
+    const int blocks = UpsampleBins2Avx512(values, count, pairs, row);
+    return UpsampleBins2Portable(values, count, width, row, 8, 7 + 8 * blocks);
+  }
+#endif
+  UpsampleBins2Portable(values, count, width, row, 0, 0);
 }
 
 // row[x] = numerator / row[x].
@@ -2110,6 +2166,14 @@ void BoxRowSumsForTesting(bool portable, const float* in, int width, int x_lo, i
     BoxRowSums(in, x_lo, x_hi, inner, outer, ring_sum, box_sum);
   } else {
     BoxRowSumsOf(in, width, x_lo, x_hi, inner, outer, ring_sum, box_sum);
+  }
+}
+
+void UpsampleBins2ForTesting(bool portable, const float* values, int count, int width, float* row) {
+  if (portable) {
+    UpsampleBins2Portable(values, count, width, row, 0, 0);
+  } else {
+    UpsampleBins2(values, count, width, row);
   }
 }
 }  // namespace internal

@@ -298,6 +298,11 @@ void SnrRowPairForTesting(bool portable, const float* row0, const float* row1, c
 // dispatch picks or (portable) by the loop every CPU runs.
 void BoxRowSumsForTesting(bool portable, const float* in, int width, int x_lo, int x_hi, int inner,
                           int outer, float* ring_sum, float* box_sum);
+
+// For tests: a row of `count` bin values (bins of 2 px) interpolated
+// linearly to `width` pixels (the local background's rows), by the kernel
+// this CPU's dispatch picks or (portable) by the loop every CPU runs.
+void UpsampleBins2ForTesting(bool portable, const float* values, int count, int width, float* row);
 }  // namespace internal
 
 // Convenience: one frame with a temporary detector.

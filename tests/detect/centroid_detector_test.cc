@@ -276,6 +276,37 @@ TEST(CentroidDetector, BoxRowSumsMatchThePortableLoop) {
   }
 }
 
+// The local background's rows upsampled from bins of 2 px by the kernel the
+// CPU runs (AVX-512: aligned stores of permuted centres) against the
+// portable loop, for frame widths that are and are not a multiple of the
+// blocks, odd widths and rows of few bins: the same operations, to an ulp
+// (the portable loop's scalar remainder may contract its two products
+// into a fused multiply-add the other way round).
+TEST(CentroidDetector, UpsampledBinRowsMatchThePortableLoop) {
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<float> value(-100.0f, 5000.0f);
+  for (const int width : {1280, 1279, 1000, 100, 33, 3}) {
+    const int count = (width + 1) / 2;
+    std::vector<float> values(count);
+    for (float& v : values) v = value(rng);
+    std::vector<float> storage(2 * (width + 16) + 16);
+    float* fast = storage.data();
+    while (reinterpret_cast<std::uintptr_t>(fast) % 64 != 0) ++fast;
+    float* slow = fast + (width + 15) / 16 * 16;
+    internal::UpsampleBins2ForTesting(false, values.data(), count, width, fast);
+    internal::UpsampleBins2ForTesting(true, values.data(), count, width, slow);
+    for (int x = 0; x < width; ++x) {
+      ASSERT_NEAR(fast[x], slow[x], 2.5e-7f * std::fabs(slow[x])) << "width " << width << " x " << x;
+    }
+    // Pixel 2k + 1.5 is the centre of bin k: the row passes through it
+    // halfway between pixels 2k + 1 and 2k + 2.
+    for (int k = 0; 2 * k + 2 < width && k + 1 < count; ++k) {
+      EXPECT_NEAR(0.5f * (slow[2 * k + 1] + slow[2 * k + 2]), 0.5f * (values[k] + values[k + 1]),
+                  1e-3f);
+    }
+  }
+}
+
 TEST(CentroidDetector, NoiselessFrameIsExact) {
   std::mt19937_64 rng(1);
   SyntheticFrameSpec spec;
