@@ -42,6 +42,9 @@ struct CurvatureScratch {
 
 namespace {
 
+// Whether p lies on a 64-byte boundary (the AVX-512 kernels' aligned loads).
+inline bool IsAligned64(const void* p) { return reinterpret_cast<std::uintptr_t>(p) % 64 == 0; }
+
 // Variance of a uniform distribution over one pixel [px^2]: the pixel
 // integration adds it to the PSF's sigma^2 for second moments.
 constexpr double kPixelVariancePx2 = 1.0 / 12.0;
@@ -89,9 +92,10 @@ void CheckRange(const char* name, double value, double min, double max) {
 // registers and vectorize over x.
 // The column filter runs first, on the frame's 16-bit rows (the pairs of
 // symmetric taps added as integers, exact, then converted once); the row
-// filter then runs on its output padded with R copies of its end values on
-// each side (the frame's edge pixels repeated), so the taps need no clamps.
-// R = 0: any radius (beyond the unrolled ones).
+// filter then runs on its output padded with at least R copies of its end
+// values on each side (the frame's edge pixels repeated), so the taps need
+// no clamps. R = 0: any radius (beyond the unrolled ones).
+
 // The column filter at column x of the row whose taps are rows[0, 2 r].
 template <int R>
 __attribute__((always_inline)) inline float ColumnTaps(const std::uint16_t* const* rows,
@@ -259,9 +263,8 @@ void BoxRowSumsOf(const float* in, [[maybe_unused]] int width, int x_lo, int x_h
                                     BoxRowSumsAvx512<6>,
                                     BoxRowSumsAvx512<7>,
                                     BoxRowSumsAvx512<8>};
-  const auto aligned = [](const float* q) { return reinterpret_cast<std::uintptr_t>(q) % 64 == 0; };
-  if (CpuHasX86_64V4() && outer >= 1 && outer <= 8 && aligned(in) && aligned(ring_sum) &&
-      aligned(box_sum)) {
+  if (CpuHasX86_64V4() && outer >= 1 && outer <= 8 && IsAligned64(in) && IsAligned64(ring_sum) &&
+      IsAligned64(box_sum)) {
     return kByOuter[outer](in, width, x_lo, x_hi, inner, ring_sum, box_sum);
   }
 #endif
@@ -370,7 +373,7 @@ void AnnulusMeans(const cv::Mat1f& means, int inner, int outer, double bin_area_
       }
       const double n = RingBins(outer, hy, inner, iy);
       // Over every column, from 0 (aligned loads and stores; the edge
-      // columns' sums are zeros, their values replaced below).
+      // columns' sums are not used: their values are replaced below).
       SumRows(rows.data(), 2 * hy + 1, static_cast<float>(1.0 / n), 0, bw, (*annulus)[by]);
     }
   }
@@ -463,8 +466,9 @@ constexpr int kFramePrefetchRows = 4;
 constexpr int kPaddedPhaseBytes = 256;
 // Floats of padding on each side of the padded rows, at least.
 constexpr int kAlignedRowPad = 16;
+
 // Floats before and after each of ClipBins' sorted rows (one is read; 16
-// keep the rows 64-byte aligned).
+// keep the rows 64-byte aligned where the bin rows are a multiple of 16).
 constexpr int kSortedPad = 16;
 constexpr int kBinRowPhaseBytes = 512;
 constexpr int kInflationPhaseBytes = 768;
@@ -864,10 +868,6 @@ IRTRACK_VECTOR_CLONES void InterpolateRow(const BackgroundMesh& mesh,
   for (int x = last; x < width; ++x) row[x] = v_last;
 }
 
-// Linear interpolation of values given at the centres of 2-px bins
-// (x = 2k + 0.5) to every pixel of a row, constant beyond the first and
-// last centres: the weights are 3/4 and 1/4 in turn, so no gather is
-// needed. Equal to InterpolateWithWeights for bin 2.
 // Pixels 2k + 1 and 2k + 2 for k in [k_begin, k_end): between centres k
 // and k + 1.
 __attribute__((always_inline)) inline void UpsamplePairs2(const float* __restrict values,
@@ -887,10 +887,11 @@ __attribute__((always_inline)) inline void UpsamplePairs2(const float* __restric
 // pass-through operand inside its own header.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 // Pixels [16, 16 + 16 blocks) of UpsampleBins2 with AVX-512, each block of
-// 16 pixels stored aligned (row 64-byte aligned) from one load of the ten
-// centres it lies between, permuted: the portable loop's pairs start at
-// pixel 1, so all its stores split across cache lines. The same
-// operations per pixel (contracted as GCC contracts UpsamplePairs2).
+// 16 pixels stored aligned (row 64-byte aligned) from one load of 16
+// centres, the ten it lies between permuted into place: the portable
+// loop's pairs start at pixel 1, so all its stores split across cache
+// lines. The same operations per pixel (fused as GCC fuses them in
+// UpsamplePairs2's vector loop; its scalar remainder may differ by an ulp).
 // Returns the number of blocks done.
 __attribute__((target("arch=x86-64-v4"))) int UpsampleBins2Avx512(const float* values, int count,
                                                                   int pairs, float* row) {
@@ -915,6 +916,11 @@ __attribute__((target("arch=x86-64-v4"))) int UpsampleBins2Avx512(const float* v
 #pragma GCC diagnostic pop
 #endif
 
+// Linear interpolation of values given at the centres of 2-px bins
+// (x = 2k + 0.5) to every pixel of a row, constant beyond the first and
+// last centres: the weights are 3/4 and 1/4 in turn, so no gather is
+// needed. Equal to InterpolateWithWeights for bin 2.
+// The portable loop, without the pairs [k_skip_begin, k_skip_end).
 IRTRACK_VECTOR_CLONES void UpsampleBins2Portable(const float* __restrict values, int count,
                                                  int width, float* __restrict row, int k_skip_begin,
                                                  int k_skip_end) {
@@ -935,9 +941,10 @@ IRTRACK_VECTOR_CLONES void UpsampleBins2Portable(const float* __restrict values,
   }
 }
 
+// UpsampleBins2Portable, by UpsampleBins2Avx512 where it can.
 void UpsampleBins2(const float* values, int count, int width, float* row) {
 #if IRTRACK_X86_INTRINSICS
-  if (CpuHasX86_64V4() && count >= 2 && reinterpret_cast<std::uintptr_t>(row) % 64 == 0) {
+  if (CpuHasX86_64V4() && count >= 2 && IsAligned64(row)) {
     // Pixels [16, 16 + 16 blocks) hold pairs k in [8, 7 + 8 blocks) and
     // one pixel of pairs 7 and 7 + 8 blocks: the portable loop does those.
     const int pairs = std::min(count - 1, (width - 1) / 2);
@@ -1101,14 +1108,18 @@ __attribute__((target("arch=x86-64-v4"), always_inline)) inline __m512 RowTapsAv
   }
 }
 
-// FilteredSnrRowPairFixed for R <= 16 with AVX-512, for rows whose pixel 0
-// (padded + R) is 64-byte aligned and whose padding holds 16 readable
-// floats beyond R on each side (the arena's rows); the last width % 16
-// pixels by the plain loop.
+// FilteredSnrRowPairFixed for R <= 15 (a lane shift spans at most 15
+// lanes) with AVX-512, for rows whose pixel 0 (padded + R) is 64-byte
+// aligned and padded with at least max(R, 16) floats on each side (the
+// arena's rows); the last width % 16 pixels by FilteredSnrRowPairFixed.
+// The same operations per pixel, to rounding: which product of a pair the
+// compiler fuses into a multiply-add in the portable loop may differ from
+// the one fused here (for some radii it does).
 template <int R>
 __attribute__((target("arch=x86-64-v4"))) void FilteredSnrRowPairAvx512(
     const float* padded0, const float* padded1, const float* half, const SnrRowInputs& in,
     float fb1, float fq1, int width, float* snr0, float* snr1, float* highest) {
+  static_assert(R >= 1 && R <= 15);
   const float* row0 = padded0 + R;
   const float* row1 = padded1 + R;
   const __m512 h0 = _mm512_set1_ps(half[0]);
@@ -1146,38 +1157,33 @@ __attribute__((target("arch=x86-64-v4"))) void FilteredSnrRowPairAvx512(
   alignas(64) float l0[16], l1[16];
   _mm512_store_ps(l0, m0);
   _mm512_store_ps(l1, m1);
-  float best0 = l0[0], best1 = l1[0];
+  highest[0] = l0[0];
+  highest[1] = l1[0];
   for (int i = 1; i < 16; ++i) {
-    best0 = std::max(best0, l0[i]);
-    best1 = std::max(best1, l1[i]);
+    highest[0] = std::max(highest[0], l0[i]);
+    highest[1] = std::max(highest[1], l1[i]);
   }
-  const float g0 = 1.0f - in.fb, g1 = 1.0f - fb1, q0w = 1.0f - in.fq, q1w = 1.0f - fq1;
-  for (; x < width; ++x) {
-    const float v0 = PixelSnr(RowTaps<R>(row0, half, R, x), in.b0[x], in.b1[x], in.q0[x],
-                              in.q1[x], in.inverse_inflation[x], g0, in.fb, q0w, in.fq, in.scale);
-    const float v1 = PixelSnr(RowTaps<R>(row1, half, R, x), in.b0[x], in.b1[x], in.q0[x],
-                              in.q1[x], in.inverse_inflation[x], g1, fb1, q1w, fq1, in.scale);
-    snr0[x] = v0;
-    snr1[x] = v1;
-    best0 = std::max(best0, v0);
-    best1 = std::max(best1, v1);
+  if (x < width) {
+    const SnrRowInputs tail{in.b0 + x, in.b1 + x, in.fb, in.q0 + x, in.q1 + x, in.fq,
+                            in.inverse_inflation + x, in.scale};
+    float tail_highest[2];
+    FilteredSnrRowPairFixed<R>(padded0 + x, padded1 + x, half, R, tail, fb1, fq1, width - x,
+                               snr0 + x, snr1 + x, tail_highest);
+    highest[0] = std::max(highest[0], tail_highest[0]);
+    highest[1] = std::max(highest[1], tail_highest[1]);
   }
-  highest[0] = best0;
-  highest[1] = best1;
 }
 #pragma GCC diagnostic pop
 #endif
 
 // FilteredSnrRowPair, by FilteredSnrRowPairAvx512 where the CPU has
-// AVX-512 and the radius is one of its instances.
+// AVX-512, the radius is one of its instances and the rows are aligned.
 void SnrRowPair(const float* padded0, const float* padded1, const float* half, int radius,
                 const SnrRowInputs& in, float fb1, float fq1, int width, float* snr0, float* snr1,
                 float* highest) {
 #if IRTRACK_X86_INTRINSICS
-  if (CpuHasX86_64V4() && radius <= 6) {
-    IRTRACK_CHECK(reinterpret_cast<std::uintptr_t>(padded0 + radius) % 64 == 0 &&
-                  reinterpret_cast<std::uintptr_t>(padded1 + radius) % 64 == 0)
-        << "the pair kernel's rows are not 64-byte aligned";
+  if (CpuHasX86_64V4() && radius <= 6 && IsAligned64(padded0 + radius) &&
+      IsAligned64(padded1 + radius)) {
     using Fn = void (*)(const float*, const float*, const float*, const SnrRowInputs&, float, float,
                         int, float*, float*, float*);
     static constexpr Fn kByRadius[] = {nullptr,
@@ -1302,9 +1308,12 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   // hundred bytes ahead of the SNR rows' phase (a load never trails a
   // recent store in the low 12 bits).
   const int noise_rows = mesh_.cells_y();
-  const size_t row_bytes =
-      std::max(static_cast<size_t>(width) * sizeof(float) + kRowPhaseSpanBytes,
-               (static_cast<size_t>(width) + 2 * radius) * sizeof(float) + kPaddedPhaseBytes);
+  // The padding: the row filter's radius, and at least the 16 floats the
+  // AVX-512 pair kernel reads on each side (FilteredSnrRowPairAvx512).
+  const int row_pad = std::max(radius, kAlignedRowPad);
+  const size_t row_bytes = std::max(
+      static_cast<size_t>(width) * sizeof(float) + kRowPhaseSpanBytes,
+      (static_cast<size_t>(width) + 2 * row_pad) * sizeof(float) + kPaddedPhaseBytes + 128);
   const size_t block = (row_bytes + 4095) / 4096 * 4096 / sizeof(float);  // floats
   enum : int {
     kPaddedBlock = 0,
@@ -1327,12 +1336,10 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
   };
   // The padded row's phase puts padded[radius] (the row filter's centre
   // tap at x = 0) at kPaddedPhaseBytes (for radii up to 64 px; beyond, the
-  // row starts at the block and its centre tap lies further ahead).
+  // row starts at the block and its centre tap lies further ahead); the
+  // second padded row's (rows in pairs) 128 B further.
   float* const padded_row =
       row_at(kPaddedBlock, std::max(0, kPaddedPhaseBytes - radius * static_cast<int>(sizeof(float))));
-  // The padding: the row filter's radius, and at least the 16 floats the
-  // AVX-512 pair kernel reads on each side (FilteredSnrRowPairAvx512).
-  const int row_pad = std::max(radius, kAlignedRowPad);
   float* const padded_row2 = row_at(
       kPaddedBlock2, std::max(0, kPaddedPhaseBytes + 128 - radius * static_cast<int>(sizeof(float))));
   float* const bin_rows[4] = {row_at(kBinRowBlocks, kBinRowPhaseBytes),
@@ -1515,7 +1522,7 @@ void CentroidDetector::MatchedFilterAndThreshold(const cv::Mat1w& frame, double 
       float* slot1 = take_slot();
       float highest[2];
       SnrRowPair(padded_row, padded_row2, kernel_.data() + radius, radius, inputs, w1.fy,
-                         w1.mfy, width, slot0, slot1, highest);
+                 w1.mfy, width, slot0, slot1, highest);
       finish_row(y, highest[0], slot0);
       finish_row(y + 1, highest[1], slot1);
     } else {
@@ -1618,12 +1625,12 @@ void CentroidDetector::FindPeaks() {
   if (compact_cols_.empty()) return;  // the hit rows' hits were all excluded
   const int rows = static_cast<int>(compact_rows_.size());
   const int cols = static_cast<int>(compact_cols_.size());
-  // The mask and the labels are the top left of buffers as large as any
-  // frame's stack (hit lines and separators, < 2 heights x 2 widths),
-  // allocated once per frame size.
-  if (compact_mask_buffer_.rows < 2 * height || compact_mask_buffer_.cols < 2 * width) {
-    compact_mask_buffer_.create(2 * height, 2 * width);
-    labels_buffer_.create(2 * height, 2 * width);
+  // The mask and the labels are the top left of buffers the frame's size
+  // (a separator stands for at least one empty line between bands, so the
+  // stack is never larger), allocated once per frame size.
+  if (compact_mask_buffer_.rows < height || compact_mask_buffer_.cols < width) {
+    compact_mask_buffer_.create(height, width);
+    labels_buffer_.create(height, width);
   }
   cv::Mat1b compact = compact_mask_buffer_(cv::Rect(0, 0, cols, rows));
   labels_ = labels_buffer_(cv::Rect(0, 0, cols, rows));

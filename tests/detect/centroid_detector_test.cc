@@ -188,7 +188,6 @@ TEST(CentroidDetector, DetectionProbabilityAndFalseAlarms) {
   EXPECT_LT(false_alarms, 5);
 }
 
-// A noiseless frame is fitted exactly (the model is the renderer's).
 // The SNR rows of the pair kernel the CPU runs (AVX-512: lane shifts of
 // aligned loads) against the portable loop, for every unrolled radius and
 // the generic one, with a tail of width % 16 pixels: the same per-pixel
@@ -298,8 +297,9 @@ TEST(CentroidDetector, UpsampledBinRowsMatchThePortableLoop) {
     for (int x = 0; x < width; ++x) {
       ASSERT_NEAR(fast[x], slow[x], 2.5e-7f * std::fabs(slow[x])) << "width " << width << " x " << x;
     }
-    // Pixel 2k + 1.5 is the centre of bin k: the row passes through it
-    // halfway between pixels 2k + 1 and 2k + 2.
+    // Halfway between the centres of bins k and k + 1 (2k + 0.5 and
+    // 2k + 2.5) lies 2k + 1.5, halfway between pixels 2k + 1 and 2k + 2:
+    // the row passes through the mean of the two bins there.
     for (int k = 0; 2 * k + 2 < width && k + 1 < count; ++k) {
       EXPECT_NEAR(0.5f * (slow[2 * k + 1] + slow[2 * k + 2]), 0.5f * (values[k] + values[k + 1]),
                   1e-3f);
@@ -307,6 +307,7 @@ TEST(CentroidDetector, UpsampledBinRowsMatchThePortableLoop) {
   }
 }
 
+// A noiseless frame is fitted exactly (the model is the renderer's).
 TEST(CentroidDetector, NoiselessFrameIsExact) {
   std::mt19937_64 rng(1);
   SyntheticFrameSpec spec;
