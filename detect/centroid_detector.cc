@@ -14,6 +14,7 @@
 #include <cstring>
 #include <limits>
 #include <new>
+#include <type_traits>
 
 #include "core/config_reader.h"
 #include "core/error.h"
@@ -96,6 +97,22 @@ void CheckRange(const char* name, double value, double min, double max) {
 // values on each side (the frame's edge pixels repeated), so the taps need
 // no clamps. R = 0: any radius (beyond the unrolled ones).
 
+// f(std::integral_constant<int, R>{}) for the filter's radius: R = 1..6
+// (the kernels unrolled for it) or 0 (any other radius). f must be inlined
+// (always_inline) so that its kernel is compiled for the caller's clone.
+template <typename F>
+__attribute__((always_inline)) inline decltype(auto) WithRadius(int radius, F&& f) {
+  switch (radius) {
+    case 1: return f(std::integral_constant<int, 1>{});
+    case 2: return f(std::integral_constant<int, 2>{});
+    case 3: return f(std::integral_constant<int, 3>{});
+    case 4: return f(std::integral_constant<int, 4>{});
+    case 5: return f(std::integral_constant<int, 5>{});
+    case 6: return f(std::integral_constant<int, 6>{});
+    default: return f(std::integral_constant<int, 0>{});
+  }
+}
+
 // The column filter at column x of the row whose taps are rows[0, 2 r].
 template <int R>
 __attribute__((always_inline)) inline float ColumnTaps(const std::uint16_t* const* rows,
@@ -133,28 +150,16 @@ __attribute__((always_inline)) inline void ColumnFilterU16PairFixed(
 IRTRACK_VECTOR_CLONES void ColumnFilterU16Pair(const std::uint16_t* const* rows, int width,
                                                const float* half, int radius, float* out0,
                                                float* out1) {
-  switch (radius) {
-    case 1: return ColumnFilterU16PairFixed<1>(rows, width, half, radius, out0, out1);
-    case 2: return ColumnFilterU16PairFixed<2>(rows, width, half, radius, out0, out1);
-    case 3: return ColumnFilterU16PairFixed<3>(rows, width, half, radius, out0, out1);
-    case 4: return ColumnFilterU16PairFixed<4>(rows, width, half, radius, out0, out1);
-    case 5: return ColumnFilterU16PairFixed<5>(rows, width, half, radius, out0, out1);
-    case 6: return ColumnFilterU16PairFixed<6>(rows, width, half, radius, out0, out1);
-    default: return ColumnFilterU16PairFixed<0>(rows, width, half, radius, out0, out1);
-  }
+  WithRadius(radius, [&](auto r) __attribute__((always_inline)) {
+    ColumnFilterU16PairFixed<decltype(r)::value>(rows, width, half, radius, out0, out1);
+  });
 }
 
 IRTRACK_VECTOR_CLONES void ColumnFilterU16(const std::uint16_t* const* rows, int width,
                                            const float* half, int radius, float* out) {
-  switch (radius) {
-    case 1: return ColumnFilterU16Fixed<1>(rows, width, half, radius, out);
-    case 2: return ColumnFilterU16Fixed<2>(rows, width, half, radius, out);
-    case 3: return ColumnFilterU16Fixed<3>(rows, width, half, radius, out);
-    case 4: return ColumnFilterU16Fixed<4>(rows, width, half, radius, out);
-    case 5: return ColumnFilterU16Fixed<5>(rows, width, half, radius, out);
-    case 6: return ColumnFilterU16Fixed<6>(rows, width, half, radius, out);
-    default: return ColumnFilterU16Fixed<0>(rows, width, half, radius, out);  // any radius
-  }
+  WithRadius(radius, [&](auto r) __attribute__((always_inline)) {
+    ColumnFilterU16Fixed<decltype(r)::value>(rows, width, half, radius, out);
+  });
 }
 
 // Functions on FloatBlocks (detect/float_block.h) are cloned like the
@@ -464,16 +469,15 @@ constexpr int kFramePrefetchRows = 4;
 // (the SNR rows it stores are at 0; MatchedFilterAndThreshold), and the
 // span they take beyond a row's width.
 constexpr int kPaddedPhaseBytes = 256;
-// Floats of padding on each side of the padded rows, at least.
-constexpr int kAlignedRowPad = 16;
-
-// Floats before and after each of ClipBins' sorted rows (one is read; 16
-// keep the rows 64-byte aligned where the bin rows are a multiple of 16).
-constexpr int kSortedPad = 16;
 constexpr int kBinRowPhaseBytes = 512;
 constexpr int kInflationPhaseBytes = 768;
 constexpr int kNoisePhaseBytes = 1280;
 constexpr int kRowPhaseSpanBytes = 1536;
+// Floats of padding on each side of the padded rows, at least.
+constexpr int kAlignedRowPad = 16;
+// Floats before and after each of ClipBins' sorted rows (one is read; 16
+// keep the rows 64-byte aligned where the bin rows are a multiple of 16).
+constexpr int kSortedPad = 16;
 // The curvature's input is capped at the mesh level + this many times the
 // cell's spread of bin means (noise and clutter): far above any clutter of
 // the cell, far below a saturated plume.
@@ -1056,30 +1060,10 @@ IRTRACK_VECTOR_CLONES void FilteredSnrRowPair(const float* padded0, const float*
                                               const SnrRowInputs& in, float fb1, float fq1,
                                               int width, float* snr0, float* snr1,
                                               float* highest) {
-  switch (radius) {
-    case 1:
-      return FilteredSnrRowPairFixed<1>(padded0, padded1, half, radius, in, fb1, fq1, width,
-                                        snr0, snr1, highest);
-    case 2:
-      return FilteredSnrRowPairFixed<2>(padded0, padded1, half, radius, in, fb1, fq1, width,
-                                        snr0, snr1, highest);
-    case 3:
-      return FilteredSnrRowPairFixed<3>(padded0, padded1, half, radius, in, fb1, fq1, width,
-                                        snr0, snr1, highest);
-    case 4:
-      return FilteredSnrRowPairFixed<4>(padded0, padded1, half, radius, in, fb1, fq1, width,
-                                        snr0, snr1, highest);
-    case 5:
-      return FilteredSnrRowPairFixed<5>(padded0, padded1, half, radius, in, fb1, fq1, width,
-                                        snr0, snr1, highest);
-    case 6:
-      return FilteredSnrRowPairFixed<6>(padded0, padded1, half, radius, in, fb1, fq1, width,
-                                        snr0, snr1, highest);
-    default:
-      // any radius
-      return FilteredSnrRowPairFixed<0>(padded0, padded1, half, radius, in, fb1, fq1, width,
-                                        snr0, snr1, highest);
-  }
+  WithRadius(radius, [&](auto r) __attribute__((always_inline)) {
+    FilteredSnrRowPairFixed<decltype(r)::value>(padded0, padded1, half, radius, in, fb1, fq1,
+                                                width, snr0, snr1, highest);
+  });
 }
 
 #if IRTRACK_X86_INTRINSICS
@@ -1201,15 +1185,9 @@ void SnrRowPair(const float* padded0, const float* padded1, const float* half, i
 
 IRTRACK_VECTOR_CLONES float FilteredSnrRow(const float* padded, const float* half, int radius,
                                            const SnrRowInputs& in, int width, float* snr) {
-  switch (radius) {
-    case 1: return FilteredSnrRowFixed<1>(padded, half, radius, in, width, snr);
-    case 2: return FilteredSnrRowFixed<2>(padded, half, radius, in, width, snr);
-    case 3: return FilteredSnrRowFixed<3>(padded, half, radius, in, width, snr);
-    case 4: return FilteredSnrRowFixed<4>(padded, half, radius, in, width, snr);
-    case 5: return FilteredSnrRowFixed<5>(padded, half, radius, in, width, snr);
-    case 6: return FilteredSnrRowFixed<6>(padded, half, radius, in, width, snr);
-    default: return FilteredSnrRowFixed<0>(padded, half, radius, in, width, snr);  // any radius
-  }
+  return WithRadius(radius, [&](auto r) __attribute__((always_inline)) {
+    return FilteredSnrRowFixed<decltype(r)::value>(padded, half, radius, in, width, snr);
+  });
 }
 
 // acc[x] |= row[x].
