@@ -331,8 +331,7 @@ __attribute__((target("arch=x86-64-v4"))) void MedianAndMadAvx512(const float* v
   // rise after it (+inf in the unused lanes): a bitonic sequence, which one
   // bitonic merge sorts.
   const __m512 mv = _mm512_set1_ps(m);
-  const __m512 sign = _mm512_set1_ps(-0.0f);
-  for (__m512& x : w) x = _mm512_andnot_ps(sign, _mm512_sub_ps(x, mv));
+  for (__m512& x : w) x = _mm512_abs_ps(_mm512_sub_ps(x, mv));
   HalfClean64(w);  // only the register that holds rank k is sorted
   _mm512_store_ps(lanes, MergeBitonic16(w[k / 16]));
   *mad = lanes[k % 16];
@@ -408,9 +407,7 @@ IRTRACK_VECTOR_CLONES void AccumulateClippedBlocks(const float* const* rows, int
 // compare (two compares into masks per 16 values bounded the loop).
 __attribute__((target("arch=x86-64-v4"), always_inline)) inline __mmask16 InRange(
     __m512 d, __m512 half_range) {
-  const __m512 magnitude = _mm512_castsi512_ps(
-      _mm512_and_si512(_mm512_castps_si512(d), _mm512_set1_epi32(0x7fffffff)));
-  return _mm512_cmp_ps_mask(magnitude, half_range, _CMP_LE_OQ);
+  return _mm512_cmp_ps_mask(_mm512_abs_ps(d), half_range, _CMP_LE_OQ);
 }
 
 // The same with AVX-512: the range test is a lane mask that drives masked

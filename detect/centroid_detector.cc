@@ -1166,18 +1166,14 @@ void SnrRowPair(const float* padded0, const float* padded1, const float* half, i
                 const SnrRowInputs& in, float fb1, float fq1, int width, float* snr0, float* snr1,
                 float* highest) {
 #if IRTRACK_X86_INTRINSICS
-  if (CpuHasX86_64V4() && radius <= 6 && IsAligned64(padded0 + radius) &&
+  if (CpuHasX86_64V4() && radius >= 1 && radius <= 6 && IsAligned64(padded0 + radius) &&
       IsAligned64(padded1 + radius)) {
-    using Fn = void (*)(const float*, const float*, const float*, const SnrRowInputs&, float, float,
-                        int, float*, float*, float*);
-    static constexpr Fn kByRadius[] = {nullptr,
-                                       FilteredSnrRowPairAvx512<1>,
-                                       FilteredSnrRowPairAvx512<2>,
-                                       FilteredSnrRowPairAvx512<3>,
-                                       FilteredSnrRowPairAvx512<4>,
-                                       FilteredSnrRowPairAvx512<5>,
-                                       FilteredSnrRowPairAvx512<6>};
-    return kByRadius[radius](padded0, padded1, half, in, fb1, fq1, width, snr0, snr1, highest);
+    return WithRadius(radius, [&](auto r) {
+      if constexpr (decltype(r)::value > 0) {
+        FilteredSnrRowPairAvx512<decltype(r)::value>(padded0, padded1, half, in, fb1, fq1, width,
+                                                     snr0, snr1, highest);
+      }
+    });
   }
 #endif
   FilteredSnrRowPair(padded0, padded1, half, radius, in, fb1, fq1, width, snr0, snr1, highest);
