@@ -2,8 +2,8 @@
 # render: IR signature, PSF and pixel integration, smear, background and
 # clutter, sensor noise and quantization, dataset writing (PNG16, FITS).
 irtrack_add_library(NAME irtrack_render
-  SRCS clutter.cc dataset_writer.cc fits_writer.cc fixed_pattern.cc frame_renderer.cc noise.cc
-       progress.cc psf.cc radiometry.cc render_config.cc
+  SRCS atmosphere_transmission.cc clutter.cc dataset_writer.cc fits_writer.cc fixed_pattern.cc
+       frame_renderer.cc noise.cc progress.cc psf.cc radiometry.cc render_config.cc
   DEPS irtrack_core irtrack_sim opencv_core opencv_imgproc opencv_imgcodecs PkgConfig::CFITSIO
        Threads::Threads yaml-cpp)
 # The noise kernels are compiled for several instruction sets

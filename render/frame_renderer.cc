@@ -40,6 +40,7 @@ FrameRenderer::FrameRenderer(const RenderConfig& config, const sim::Scenario& sc
       radiometry_(config.optics, config.detector),
       cameras_(cameras) {
   dark_e_ = radiometry_.DarkElectrons(config.detector.dark_current_e_per_s);
+  if (config.atmosphere) atmosphere_.emplace(*config.atmosphere);
   for (const sim::SatelliteCamera& camera : cameras_) {
     if (camera.width_px <= 0 || camera.height_px <= 0) {
       throw ConfigError("camera " + camera.id + ": sensor has no pixels");
@@ -120,6 +121,16 @@ FrameRenderer::TargetModel FrameRenderer::Model(size_t camera_index, long long f
   tr.phase = truth_.PhaseAt(point.emit_time_s);
   tr.intensity = TargetIntensityAt(config_.target, truth_, truth_.StateAt(point.emit_time_s),
                                    point.emit_time_s);
+  auto position_at = [&](double t) { return truth_.PositionAt(t); };
+  if (atmosphere_) {
+    // From the body toward the satellite: the apparent line of sight at
+    // t_s reversed (the light's direction; aberration and the Earth's turn
+    // during the light time tilt it by ~1e-5 rad).
+    const sim::ApparentLos<double> los =
+        sim::ApparentLineOfSight<double>(cam.position_ecef, tr.t_s, position_at, los_options);
+    tr.transmission =
+        atmosphere_->PathFrom(truth_.PositionAt(los.emit_time_s), -los.direction_ecef).Transmission();
+  }
   const bool drawable =
       point.in_front && point.emit_time_s >= truth_.StartTime() &&
       sim::LineOfSightClearsEarth(cam.position_ecef, truth_.PositionAt(point.emit_time_s),
@@ -134,7 +145,7 @@ FrameRenderer::TargetModel FrameRenderer::Model(size_t camera_index, long long f
   const double plume_length_m = config_.target.plume_length_m;
   const double extent = sampling.plume_extent_lengths;
   const double profile_norm = 1.0 - std::exp(-extent);
-  auto position_at = [&](double t) { return truth_.PositionAt(t); };
+  const bool absorbs = atmosphere_.has_value();
   for (int j = 0; j < samples; ++j) {
     const double t_r = tr.t_s + ((j + 0.5) / samples - 0.5) * t_int;
     const sim::ApparentLos<double> los =
@@ -144,7 +155,12 @@ FrameRenderer::TargetModel FrameRenderer::Model(size_t camera_index, long long f
     const sim::TrajectoryState state_e = truth_.StateAt(los.emit_time_s);
     const TargetIntensity intensity =
         TargetIntensityAt(config_.target, truth_, state_e, los.emit_time_s);
-    const double point_e = radiometry_.TargetElectrons(intensity.PointWPerSr(), los.range_m) / samples;
+    // The slant path from the body to the satellite (evaluated only with an
+    // atmosphere: without one nothing is multiplied, the bytes stay).
+    const SlantPath path =
+        absorbs ? atmosphere_->PathFrom(state_e.position_ecef, -los.direction_ecef) : SlantPath();
+    double point_e = radiometry_.TargetElectrons(intensity.PointWPerSr(), los.range_m) / samples;
+    if (absorbs) point_e *= path.Transmission();
     if (point_e > 0.0) model.blobs.push_back({body->x(), body->y(), psf, point_e});
     const double plume_e = radiometry_.TargetElectrons(intensity.plume_w_per_sr, los.range_m) / samples;
     if (!(plume_e > 0.0)) continue;
@@ -154,9 +170,11 @@ FrameRenderer::TargetModel FrameRenderer::Model(size_t camera_index, long long f
     // Image of one e-folding length of the plume axis (-velocity), through
     // the same apparent line of sight as the body.
     Eigen::Vector2d axis_px = Eigen::Vector2d::Zero();
+    double rise_per_length_m = 0.0;  // height of the plume axis per e-folding length above the body
     const double speed = state_e.velocity_ecef.norm();
     if (plume_length_m > 0.0 && speed > 0.0) {
       const Eigen::Vector3d offset_ecef = -plume_length_m / speed * state_e.velocity_ecef;
+      if (absorbs) rise_per_length_m = offset_ecef.dot(path.up_ecef());
       auto tail_at = [&](double t) -> Eigen::Vector3d { return truth_.PositionAt(t) + offset_ecef; };
       const sim::ApparentLos<double> tail_los =
           sim::ApparentLineOfSight<double>(cam.position_ecef, t_r, tail_at, los_options);
@@ -168,8 +186,11 @@ FrameRenderer::TargetModel FrameRenderer::Model(size_t camera_index, long long f
       const double l0 = extent * i / segments;
       const double l1 = extent * (i + 1) / segments;
       const double weight = (std::exp(-l0) - std::exp(-l1)) / profile_norm;
-      const Eigen::Vector2d at = *body + 0.5 * (l0 + l1) * axis_px;
-      model.blobs.push_back({at.x(), at.y(), sigma, plume_e * weight});
+      const double l = 0.5 * (l0 + l1);
+      const Eigen::Vector2d at = *body + l * axis_px;
+      double e = plume_e * weight;
+      if (absorbs) e *= path.TransmissionAt(l * rise_per_length_m);
+      if (e > 0.0) model.blobs.push_back({at.x(), at.y(), sigma, e});
     }
   }
   double sum = 0.0;

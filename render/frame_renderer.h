@@ -16,7 +16,13 @@
 //     each an isotropic Gaussian of sigma sqrt(psf^2 + w^2), w the plume
 //     width in px (the geometric mean of fx and fy converts metres to px).
 //     Every source is integrated exactly over the pixels (render/psf.h); the
-//     sum over sub-exposures is the motion smear. The target is drawn when
+//     sum over sub-exposures is the motion smear. With a `render.atmosphere`
+//     section each source's electrons are multiplied by the in-band
+//     transmission at its own height along the apparent line of sight to the
+//     satellite (render/atmosphere_transmission.h): the body's elevation and
+//     geodetic up, evaluated once per sub-exposure; a plume sample at l
+//     e-folding lengths is l (-plume_length_m v / |v|) . up higher (lower
+//     during boost), so the low end of the plume is absorbed more. The target is drawn when
 //     its mid-exposure line of sight is in front of the camera, clears the
 //     Earth (sim::LineOfSightClearsEarth) and left it after launch; the parts
 //     that fall on the sensor are drawn even when the body itself is just
@@ -35,9 +41,11 @@
 
 #include <opencv2/core.hpp>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "render/atmosphere_transmission.h"
 #include "render/clutter.h"
 #include "render/counter_rng.h"
 #include "render/fixed_pattern.h"
@@ -65,12 +73,17 @@ struct FrameTruth {
   double range_m = 0.0;        // [m] light path at t_s
   // Apparent body position at t_s (ApparentLineOfSight); NaN when behind.
   Eigen::Vector2d body_px = Eigen::Vector2d::Constant(std::nan(""));
-  // Electron-weighted centroid of the rendered blob (plume offset and smear
-  // included) before pixel integration; NaN when nothing is drawn.
+  // Electron-weighted centroid of the rendered blob (plume offset, smear and
+  // atmospheric transmission included) before pixel integration; NaN when
+  // nothing is drawn.
   Eigen::Vector2d centroid_px = Eigen::Vector2d::Constant(std::nan(""));
-  // Expected target electrons on the whole focal plane (before the PRNU and
-  // saturation; equal to the sum over the sensor when the blob is inside).
+  // Expected target electrons on the whole focal plane, after the
+  // atmosphere (before the PRNU and saturation; equal to the sum over the
+  // sensor when the blob is inside).
   double signal_e = 0.0;
+  // In-band atmospheric transmission from the body to the satellite at the
+  // mid-exposure emission time [1]; 1 without a render.atmosphere section.
+  double transmission = 1.0;
   // Mean background electrons per pixel at the centroid (at the body when
   // nothing is drawn): Earth background with clutter + dark current.
   double background_e = 0.0;
@@ -85,7 +98,7 @@ struct FrameTruth {
   bool visible = false;   // in_fov and the line of sight clears the Earth
   bool drawn = false;     // some target electrons reach the focal plane
   sim::Phase phase = sim::Phase::kBoost;
-  TargetIntensity intensity;  // at the mid-exposure emission time
+  TargetIntensity intensity;  // emitted (before the atmosphere), at the mid-exposure emission time
 };
 
 class FrameRenderer {
@@ -158,6 +171,7 @@ class FrameRenderer {
   sim::Scenario scenario_;
   sim::TruthTrajectory truth_;
   Radiometry radiometry_;
+  std::optional<AtmosphereTransmission> atmosphere_;  // none: no absorption
   double dark_e_ = 0.0;
   std::vector<sim::SatelliteCamera> cameras_;
   std::vector<CameraState> states_;

@@ -107,6 +107,17 @@ SamplingOptions ReadSampling(const std::optional<ConfigReader>& r) {
   return s;
 }
 
+// An optical depth this large (T = exp(-1e6)) is a unit mistake; the scale
+// height is bounded by the atmosphere's own size (1 m to 100 km).
+std::optional<AtmosphereConfig> ReadAtmosphere(const std::optional<ConfigReader>& r) {
+  if (!r) return std::nullopt;
+  AtmosphereConfig a;
+  a.zenith_optical_depth = r->Number("zenith_optical_depth", 0.0, 1e6);
+  a.absorber_scale_height_m = r->Number("absorber_scale_height_m", 1.0, 1e5);
+  r->RejectUnknownKeys();
+  return a;
+}
+
 }  // namespace
 
 RenderConfig ParseRenderConfig(const ConfigReader& root, const sim::Scenario& scenario) {
@@ -117,6 +128,7 @@ RenderConfig ParseRenderConfig(const ConfigReader& root, const sim::Scenario& sc
   c.detector = ReadDetector(r.Map("detector"), scenario);
   c.background = ReadBackground(r.Map("background"));
   c.sampling = ReadSampling(r.OptionalMap("sampling"));
+  c.atmosphere = ReadAtmosphere(r.OptionalMap("atmosphere"));
   r.RejectUnknownKeys();
   return c;
 }
@@ -165,6 +177,13 @@ YAML::Node RenderConfigYaml(const RenderConfig& c) {
   s["window_sigmas"] = c.sampling.window_sigmas;
   s["gaussian_shot_noise_min_e"] = c.sampling.gaussian_shot_noise_min_e;
   s["noise"] = c.sampling.noise;
+  // Only when the scenario has the section, so the manifests of scenarios
+  // without it stay as they were.
+  if (c.atmosphere) {
+    YAML::Node a = n["atmosphere"];
+    a["zenith_optical_depth"] = c.atmosphere->zenith_optical_depth;
+    a["absorber_scale_height_m"] = c.atmosphere->absorber_scale_height_m;
+  }
   return n;
 }
 

@@ -19,6 +19,8 @@
 //     sampling:   {exposure_samples (8), plume_step_px (0.25),
 //                  plume_extent_lengths (4), window_sigmas (5),
 //                  gaussian_shot_noise_min_e (1000), noise (true)}  (optional)
+//     atmosphere: {zenith_optical_depth, absorber_scale_height_m}
+//                  (optional section; both keys required in it)
 //
 // Target model (render/radiometry.h has the formulas): the in-band radiant
 // intensity is body + plume during boost, then body + reentry heating; the
@@ -26,6 +28,12 @@
 // camera sees the cold body after burn-out at all is an assumption of the
 // paper: body_intensity_w_per_sr = 0 makes the body dark (then only reentry
 // heating, late in the terminal phase, makes it visible again).
+//
+// Atmosphere (render/atmosphere_transmission.h): in-band transmission of the
+// target's radiance along the line of sight to the satellite, exp(-tau0
+// exp(-h / H) AirMass). Without the section nothing is absorbed (the target
+// is drawn from the pad on), and frames and manifests are those of a
+// scenario written before the section existed.
 //
 // Errors read `paper.yaml:87: render.optics.psf_sigma_px: must be in
 // [0.05, 50], got 0` (core/config_reader.h). Rules across sections and
@@ -37,6 +45,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <array>
+#include <optional>
 #include <string>
 
 #include "core/config_reader.h"
@@ -87,6 +96,12 @@ struct BackgroundConfig {
   std::array<double, 2> clutter_drift_px_per_s = {0.0, 0.0};  // [px/s] (u, v) drift
 };
 
+// Exponential absorber column above the target (render/atmosphere_transmission.h).
+struct AtmosphereConfig {
+  double zenith_optical_depth = 0.0;     // [1] in-band, vertical, from sea level to space (>= 0)
+  double absorber_scale_height_m = 0.0;  // [m] e-folding height of the in-band extinction (> 0)
+};
+
 // Algorithm settings of the renderer (defaults documented here).
 struct SamplingOptions {
   // Sub-samples of the exposure for the motion smear (each evaluates the
@@ -114,6 +129,7 @@ struct RenderConfig {
   DetectorConfig detector;
   BackgroundConfig background;
   SamplingOptions sampling;
+  std::optional<AtmosphereConfig> atmosphere;  // absent: no absorption (transmission 1)
 };
 
 // Reads root["render"] (required). `scenario` is the already parsed sim part

@@ -121,6 +121,24 @@ render:
     clutter_rms_fraction: 0.03
     clutter_scale_px: 48.0
     clutter_drift_px_per_s: [0.05, 0.02]
+  # In-band absorption of the target's radiance on its way up (issue 25,
+  # render/atmosphere_transmission.h): T = exp(-tau0 exp(-h / H) AirMass),
+  # AirMass = 1.34 along both views (48 deg elevation at the launch site).
+  # CO2 is well mixed, so its density falls with the pressure scale height
+  # (~7-8 km); at 4.3 um the band's transmission lives in the wings of
+  # pressure-broadened lines, whose absorption per molecule also falls with
+  # pressure, so the band-averaged optical depth falls about twice as fast:
+  # H = 4 km. tau0 = 50 (band average; the line centres are far more
+  # opaque) puts the burn-through (T = 0.5) at 18.3 km, 50 s after launch;
+  # the plume, ~1e3 times brighter than the faintest detectable source,
+  # rises above the noise (peak SNR 5) at 9.5 km, 37 s, with T ~ 2e-3.
+  # (With H = 7.5 km, tau0 = 50-200 would put the burn-through at 34-45 km
+  # and the first detection at ~18-28 km.) The reentry heating is absorbed
+  # the same way: brightest at ~20 km (T ~ 0.6), lost below ~8.5 km.
+  # Without this section nothing is absorbed (the plume shows from the pad).
+  atmosphere:
+    zenith_optical_depth: 50.0        # in-band, vertical, from sea level to space
+    absorber_scale_height_m: 4000.0   # e-folding height of the in-band optical depth
 
 # The estimator. The paper's ballistic-phase method, with the terminal-phase
 # drag an observer would assume: a ballistic coefficient m / (C_D S) of the

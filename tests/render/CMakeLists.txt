@@ -6,8 +6,8 @@ add_library(irtrack_render_testing STATIC render_testing.cc)
 target_link_libraries(irtrack_render_testing PUBLIC irtrack_render irtrack_testutil)
 irtrack_set_common(irtrack_render_testing)
 
-foreach(name counter_rng noise psf clutter fixed_pattern radiometry render_config frame_renderer
-             fits_writer progress dataset_writer)
+foreach(name counter_rng noise psf clutter fixed_pattern radiometry atmosphere_transmission
+             render_config frame_renderer fits_writer progress dataset_writer)
   irtrack_add_test(NAME render/${name}_test SRCS ${name}_test.cc
     DEPS irtrack_render irtrack_render_testing)
 endforeach()

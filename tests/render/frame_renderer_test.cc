@@ -6,6 +6,8 @@
 #include <cmath>
 
 #include "core/config_reader.h"
+#include "render/atmosphere_transmission.h"
+#include "sim/earth.h"
 #include "sim/satellite_camera.h"
 #include "tests/testutil/testutil.h"
 #include "tests/render/render_testing.h"
@@ -15,6 +17,7 @@ namespace {
 
 using rendertest::Paper;
 using rendertest::WindowAround;
+using rendertest::WithoutAtmosphere;
 using rendertest::WithoutPatterns;
 
 struct Moments {
@@ -35,6 +38,23 @@ Moments ImageMoments(const cv::Mat_<T>& image, double offset, int x0 = 0, int y0
   }
   m.centroid /= m.sum;
   return m;
+}
+
+// The frame of `camera` whose time tag is nearest t_s.
+long long FrameNear(const rendertest::Reference& ref, size_t camera, double t_s) {
+  const sim::SatelliteCamera& c = ref.cameras.at(camera);
+  return std::llround((t_s - c.first_frame_s) * c.frame_rate_hz);
+}
+
+// The time in boost at which the body is at ellipsoid height h (bisection:
+// the height rises monotonically until cut-off).
+double BoostTimeAtHeight(const rendertest::Reference& ref, double height_m) {
+  double lo = ref.truth.StartTime(), hi = ref.truth.BurnoutTime();
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (sim::EllipsoidHeight(ref.truth.PositionAt(mid)) < height_m ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
 }
 
 // A noiseless render of the midcourse point target over a 5 x 5 grid of
@@ -93,11 +113,12 @@ TEST(FrameRenderer, NoiselessPointTargetCentroidAndFluxOverSubpixelGrid) {
 
 // During boost the blob trails the body along -velocity: the truth centroid
 // is behind the body (against the apparent motion) and the rendered
-// intensity centroid sits on it.
+// intensity centroid sits on it. Without the atmosphere (at this frame, 48 s
+// and ~17 km, it still absorbs most of the plume; Issue25* below).
 TEST(FrameRenderer, BoostPlumeTrailsTheBody) {
   const rendertest::Reference& ref = Paper();
   const long long frame = rendertest::BoostFrame(ref);
-  RenderConfig config = WithoutPatterns(ref.config);
+  RenderConfig config = WithoutAtmosphere(WithoutPatterns(ref.config));
   const std::vector<sim::SatelliteCamera> cameras = {WindowAround(ref, 0, frame, 64, 64, 0.3, 0.6)};
   const FrameRenderer renderer(config, ref.scenario, ref.truth, cameras);
   const FrameTruth truth = renderer.Truth(0, frame);
@@ -346,16 +367,178 @@ TEST(FrameRenderer, DarkBodyScenario) {
   EXPECT_EQ(config.target.body_intensity_w_per_sr, 0.0);
   const rendertest::Reference& ref = Paper();
   EXPECT_EQ(scenario.seed, ref.scenario.seed);
-  const sim::TruthTrajectory truth = sim::SimulateScenario(scenario);
-  const auto cameras = sim::BuildCameras(scenario, truth);
-  const FrameRenderer renderer(config, scenario, truth, cameras);
-  EXPECT_GT(renderer.Truth(0, rendertest::BoostFrame(ref)).peak_snr, 100.0);
-  const FrameTruth midcourse = renderer.Truth(0, rendertest::MidcourseFrame(ref));
+  // The phases of this file's own flight (its vehicle may differ from
+  // paper.yaml's). Late in boost, above the burn-through, the plume is bright.
+  rendertest::Reference dark;
+  dark.scenario = scenario;
+  dark.config = config;
+  dark.truth = sim::SimulateScenario(scenario);
+  dark.cameras = sim::BuildCameras(scenario, dark.truth);
+  const FrameRenderer renderer(config, scenario, dark.truth, dark.cameras);
+  EXPECT_GT(renderer.Truth(0, FrameNear(dark, 0, 0.9 * dark.truth.BurnoutTime())).peak_snr, 100.0);
+  const FrameTruth midcourse = renderer.Truth(0, rendertest::MidcourseFrame(dark));
   EXPECT_EQ(midcourse.phase, sim::Phase::kMidcourse);
   EXPECT_TRUE(midcourse.visible);  // geometrically, but it emits (almost) nothing: only
   EXPECT_LT(midcourse.signal_e, 1.0);  // the reentry heating of ~1e-11 kg/m^3 of air
   EXPECT_LT(midcourse.peak_snr, 1e-3);
-  EXPECT_GT(renderer.Truth(0, rendertest::TerminalFrame(ref)).peak_snr, 10.0);
+  EXPECT_GT(renderer.Truth(0, rendertest::TerminalFrame(dark)).peak_snr, 10.0);
+}
+
+// Issue 25 (the atmosphere hides the low plume). Without a render.atmosphere
+// section nothing is absorbed, and a section with zero optical depth draws
+// the same bytes as none (transmission exactly 1, nothing else moves).
+TEST(FrameRenderer, Issue25WithoutAtmosphereNothingIsAbsorbed) {
+  const rendertest::Reference& ref = Paper();
+  const long long frame = FrameNear(ref, 0, BoostTimeAtHeight(ref, 6000.0));
+  const std::vector<sim::SatelliteCamera> cameras = {WindowAround(ref, 0, frame, 64, 64, 0.3, 0.6)};
+  RenderConfig clear = ref.config;
+  clear.atmosphere->zenith_optical_depth = 0.0;
+  const FrameRenderer none(WithoutAtmosphere(ref.config), ref.scenario, ref.truth, cameras);
+  const FrameRenderer zero(clear, ref.scenario, ref.truth, cameras);
+  const FrameTruth a = none.Truth(0, frame), b = zero.Truth(0, frame);
+  EXPECT_EQ(a.transmission, 1.0);
+  EXPECT_EQ(b.transmission, 1.0);
+  EXPECT_EQ(a.signal_e, b.signal_e);
+  EXPECT_EQ(a.centroid_px, b.centroid_px);
+  EXPECT_GT(a.peak_snr, 100.0);  // the unabsorbed plume is bright from the pad on
+  EXPECT_EQ(cv::countNonZero(none.Render(0, frame).pixels != zero.Render(0, frame).pixels), 0);
+}
+
+// A point target at a known height (the reentry heating ~10 s before
+// impact, ~20 km; the plume is long gone): with one sub-exposure at t_s the
+// drawn electrons are the unabsorbed ones times FrameTruth::transmission,
+// which is exp(-tau0 exp(-h / H) AirMass) at the body's height and the
+// elevation of the satellite above its geodetic horizon.
+TEST(FrameRenderer, Issue25PointTargetElectronsTimesTransmission) {
+  const rendertest::Reference& ref = Paper();
+  const long long frame = rendertest::TerminalFrame(ref);
+  const std::vector<sim::SatelliteCamera> cameras = {WindowAround(ref, 0, frame, 48, 48, 0.4, 0.4)};
+  RenderConfig config = WithoutPatterns(ref.config);
+  for (const int samples : {1, 8}) {
+    config.sampling.exposure_samples = samples;
+    const FrameRenderer with(config, ref.scenario, ref.truth, cameras);
+    const FrameRenderer without(WithoutAtmosphere(config), ref.scenario, ref.truth, cameras);
+    const FrameTruth tw = with.Truth(0, frame), to = without.Truth(0, frame);
+    ASSERT_EQ(tw.phase, sim::Phase::kTerminal);
+    ASSERT_EQ(tw.intensity.plume_w_per_sr, 0.0);
+    // Independently: height, geodetic up and the direction to the satellite.
+    const Eigen::Vector3d x = ref.truth.PositionAt(tw.emit_time_s);
+    const sim::Geodetic g = sim::GeodeticFromEcef(x);
+    const Eigen::Vector3d up = sim::EnuFromEcef(g.latitude_rad, g.longitude_rad).row(2).transpose();
+    const double sin_e = up.dot((cameras[0].position_ecef - x).normalized());
+    const AtmosphereConfig& a = *config.atmosphere;
+    const double expected = std::exp(
+        -a.zenith_optical_depth * std::exp(-g.height_m / a.absorber_scale_height_m) *
+        ChapmanAirMass((kAbsorberShellRadiusM + g.height_m) / a.absorber_scale_height_m, sin_e));
+    EXPECT_NEAR(tw.transmission, expected, 1e-6);  // apparent vs geometric direction: ~1e-5 rad
+    EXPECT_GT(g.height_m, 15000.0);
+    EXPECT_LT(g.height_m, 25000.0);
+    EXPECT_GT(tw.transmission, 0.2);  // a frame where the absorption matters
+    EXPECT_LT(tw.transmission, 0.9);
+    EXPECT_EQ(to.transmission, 1.0);
+    // 1 sub-exposure: the same line of sight as the truth's. 8: the height
+    // changes by ~110 m over the 0.05 s exposure, tau by ~3 %.
+    EXPECT_NEAR(tw.signal_e / to.signal_e, tw.transmission, samples == 1 ? 1e-12 : 2e-3);
+    EXPECT_NEAR((tw.centroid_px - to.centroid_px).norm(), 0.0, samples == 1 ? 1e-12 : 2e-3);
+    const TargetStamp stamp = with.ExpectedTarget(0, frame);
+    const Moments m = ImageMoments(stamp.electrons, 0.0, stamp.x0, stamp.y0);
+    EXPECT_NEAR(m.sum / tw.signal_e, 1.0, 0.005);
+    if (samples == 1) {
+      std::printf("terminal frame: body at %.0f m, elevation %.2f deg, transmission %.4f\n", g.height_m,
+                  RadToDeg(std::asin(sin_e)), tw.transmission);
+    }
+  }
+}
+
+// During boost the plume trails the body downward, so each plume sample,
+// drawn with the transmission at its own height, is absorbed more than the
+// body and the further down the more: the drawn electrons fall short of
+// body-transmission x unabsorbed, and the centroid (the truth's and the
+// drawn image's) moves toward the body.
+TEST(FrameRenderer, Issue25PlumeAbsorbedMoreLowDownCentroidMovesToTheBody) {
+  const rendertest::Reference& ref = Paper();
+  const long long frame = FrameNear(ref, 0, BoostTimeAtHeight(ref, 16000.0));
+  const std::vector<sim::SatelliteCamera> cameras = {WindowAround(ref, 0, frame, 64, 64, 0.3, 0.6)};
+  const RenderConfig config = WithoutPatterns(ref.config);
+  const FrameRenderer with(config, ref.scenario, ref.truth, cameras);
+  const FrameRenderer without(WithoutAtmosphere(config), ref.scenario, ref.truth, cameras);
+  const FrameTruth tw = with.Truth(0, frame), to = without.Truth(0, frame);
+  ASSERT_EQ(tw.phase, sim::Phase::kBoost);
+  EXPECT_GT(tw.transmission, 0.05);
+  EXPECT_LT(tw.transmission, 0.5);  // below the burn-through
+  EXPECT_LT(tw.signal_e, 0.9 * tw.transmission * to.signal_e);
+  const double trail_with = (tw.centroid_px - tw.body_px).norm();
+  const double trail_without = (to.centroid_px - to.body_px).norm();
+  EXPECT_LT(trail_with, 0.8 * trail_without);
+  EXPECT_GT(trail_without, 0.3);
+  // The truth centroid and signal are those of what is drawn.
+  const TargetStamp stamp = with.ExpectedTarget(0, frame);
+  const Moments m = ImageMoments(stamp.electrons, 0.0, stamp.x0, stamp.y0);
+  EXPECT_LT((m.centroid - tw.centroid_px).norm(), 0.01);
+  EXPECT_NEAR(m.sum / tw.signal_e, 1.0, 0.005);
+
+  // Blob by blob: the ratio with / without is each source's transmission.
+  // The body (PSF-sized blob) leads each sub-exposure; its plume samples
+  // follow, ever lower, so ever more absorbed; the lowest is l = 4 e-folding
+  // lengths down the axis (-v), l * plume_length_m * v_up / |v| below.
+  const std::vector<Blob> bw = with.TargetBlobs(0, frame), bo = without.TargetBlobs(0, frame);
+  ASSERT_EQ(bw.size(), bo.size());
+  const double psf = config.optics.psf_sigma_px;
+  double body_ratio = 0.0, previous = 0.0, lowest_ratio = 0.0;
+  int bodies = 0, segments = 0;  // segments: plume samples of the last sub-exposure
+  for (size_t i = 0; i < bw.size(); ++i) {
+    const double ratio = bw[i].electrons / bo[i].electrons;
+    if (bw[i].sigma_px == psf) {
+      body_ratio = previous = ratio;
+      ++bodies;
+      segments = 0;
+      continue;
+    }
+    EXPECT_LT(ratio, previous) << i;
+    previous = lowest_ratio = ratio;
+    ++segments;
+  }
+  EXPECT_EQ(bodies, config.sampling.exposure_samples);
+  // tau(h + dh) = tau(h) exp(-dh / H): the last sample's drop, from its ratio.
+  const double scale_m = config.atmosphere->absorber_scale_height_m;
+  const double drop_m = scale_m * std::log(std::log(lowest_ratio) / std::log(body_ratio));
+  const sim::TrajectoryState state = ref.truth.StateAt(tw.emit_time_s);
+  const sim::Geodetic g = sim::GeodeticFromEcef(state.position_ecef);
+  const Eigen::Vector3d up = sim::EnuFromEcef(g.latitude_rad, g.longitude_rad).row(2).transpose();
+  const double l_last = config.sampling.plume_extent_lengths * (1.0 - 0.5 / segments);
+  const double expected_drop_m =
+      l_last * config.target.plume_length_m * up.dot(state.velocity_ecef) / state.velocity_ecef.norm();
+  EXPECT_NEAR(drop_m / expected_drop_m, 1.0, 0.02);  // the last sub-exposure against the middle
+  std::printf("boost frame at %.0f m: transmission %.3f at the body, %.3f at the plume's end %.0f m lower; "
+              "trail %.2f px -> %.2f px\n",
+              g.height_m, tw.transmission, lowest_ratio, drop_m, trail_without, trail_with);
+}
+
+// The reference scenario: the plume is hidden on the pad and appears once
+// it climbs to ~9 km (T ~ 1e-3 of a plume ~1e3 times the detection limit),
+// tens of seconds after launch, in both cameras; the burn-through (T = 0.5)
+// follows at ~18 km.
+TEST(FrameRenderer, Issue25LowPlumeHiddenUntilItClimbs) {
+  const rendertest::Reference& ref = Paper();
+  const FrameRenderer renderer(WithoutPatterns(ref.config), ref.scenario, ref.truth, ref.cameras);
+  for (size_t c = 0; c < ref.cameras.size(); ++c) {
+    double first_s = -1.0, burn_through_s = -1.0;
+    for (double t = 1.0; t < ref.truth.BurnoutTime(); t += 0.5) {
+      const FrameTruth truth = renderer.Truth(c, FrameNear(ref, c, t));
+      ASSERT_TRUE(truth.visible);
+      if (first_s < 0.0 && truth.peak_snr > 5.0) first_s = truth.t_s;
+      if (burn_through_s < 0.0 && truth.transmission > 0.5) burn_through_s = truth.t_s;
+    }
+    const auto height_at = [&](double t) { return sim::EllipsoidHeight(ref.truth.PositionAt(t)); };
+    std::printf("%s: peak SNR > 5 from t = %.1f s (%.1f km), T > 0.5 from t = %.1f s (%.1f km)\n",
+                ref.cameras[c].id.c_str(), first_s, height_at(first_s) / 1e3, burn_through_s,
+                height_at(burn_through_s) / 1e3);
+    EXPECT_GT(first_s, 20.0);  // tens of seconds after launch
+    EXPECT_GT(height_at(first_s), 7000.0);
+    EXPECT_LT(height_at(first_s), 12000.0);
+    EXPECT_GT(height_at(burn_through_s), 15000.0);
+    EXPECT_LT(height_at(burn_through_s), 20000.0);
+  }
 }
 
 }  // namespace

@@ -99,6 +99,44 @@ TEST(ParseRenderConfig, SamplingSettingsOverrideDefaults) {
               ::testing::HasSubstr("render.sampling.exposure_samples: must be in [1, 1024]"));
 }
 
+// The optional render.atmosphere section (issue 25).
+TEST(ParseRenderConfig, AtmosphereSection) {
+  const RenderConfig& c = rendertest::Paper().config;
+  ASSERT_TRUE(c.atmosphere.has_value());
+  EXPECT_EQ(c.atmosphere->zenith_optical_depth, 50.0);
+  EXPECT_EQ(c.atmosphere->absorber_scale_height_m, 4000.0);
+  // Absent: no absorption, and nothing in the manifest.
+  const RenderConfig without = ParseText(rendertest::PaperWithoutAtmosphere());
+  EXPECT_FALSE(without.atmosphere.has_value());
+  EXPECT_FALSE(RenderConfigYaml(without)["atmosphere"]);
+  EXPECT_TRUE(RenderConfigYaml(c)["atmosphere"]);
+  // Zero optical depth is legal (an atmosphere that absorbs nothing).
+  EXPECT_EQ(ParseText(PaperTextWith("zenith_optical_depth: 50.0", "zenith_optical_depth: 0"))
+                .atmosphere->zenith_optical_depth,
+            0.0);
+}
+
+TEST(ParseRenderConfig, BadAtmosphereValuesNameTheKey) {
+  EXPECT_THAT(ErrorOf(PaperTextWith("zenith_optical_depth: 50.0", "zenith_optical_depth: -1")),
+              ::testing::MatchesRegex("paper\\.yaml:[0-9]+: render\\.atmosphere\\.zenith_optical_depth: "
+                                      "must be in \\[0, .*\\], got -1"));
+  EXPECT_THAT(ErrorOf(PaperTextWith("zenith_optical_depth: 50.0", "zenith_optical_depth: .nan")),
+              ::testing::HasSubstr("render.atmosphere.zenith_optical_depth: must be in [0, "));
+  for (const char* bad : {"0", "-4000", "1e9"}) {
+    EXPECT_THAT(ErrorOf(PaperTextWith("absorber_scale_height_m: 4000.0",
+                                      std::string("absorber_scale_height_m: ") + bad)),
+                ::testing::HasSubstr("render.atmosphere.absorber_scale_height_m: must be in [1, 100000], got"))
+        << bad;
+  }
+  EXPECT_THAT(ErrorOf(PaperTextWith("absorber_scale_height_m: 4000.0", "absorber_scale_height_km: 4")),
+              ::testing::HasSubstr("render.atmosphere.absorber_scale_height_m: is required but missing"));
+  EXPECT_THAT(ErrorOf(PaperTextWith("    absorber_scale_height_m: 4000.0",
+                                    "    absorber_scale_height_m: 4000.0\n    zenith_optical_dept: 5")),
+              ::testing::HasSubstr("render.atmosphere.zenith_optical_dept: unknown key"));
+  EXPECT_THAT(ErrorOf(PaperTextWith("  atmosphere:\n", "  atmosphere: 3\n  old_atmosphere:\n")),
+              ::testing::HasSubstr("render.atmosphere"));
+}
+
 TEST(RenderConfigYaml, RoundTripsThroughTheParser) {
   const RenderConfig& c = rendertest::Paper().config;
   YAML::Node root = YAML::Load(rendertest::Paper().text);
@@ -108,6 +146,9 @@ TEST(RenderConfigYaml, RoundTripsThroughTheParser) {
   EXPECT_EQ(back.detector.full_well_e, c.detector.full_well_e);
   EXPECT_EQ(back.background.clutter_drift_px_per_s, c.background.clutter_drift_px_per_s);
   EXPECT_EQ(back.sampling.gaussian_shot_noise_min_e, c.sampling.gaussian_shot_noise_min_e);
+  ASSERT_TRUE(back.atmosphere.has_value());
+  EXPECT_EQ(back.atmosphere->zenith_optical_depth, c.atmosphere->zenith_optical_depth);
+  EXPECT_EQ(back.atmosphere->absorber_scale_height_m, c.atmosphere->absorber_scale_height_m);
 }
 
 }  // namespace

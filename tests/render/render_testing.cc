@@ -79,4 +79,23 @@ std::string PaperTextWith(const std::string& from, const std::string& to) {
   return text;
 }
 
+std::string PaperWithoutAtmosphere() {
+  std::string text = Paper().text;
+  const std::string key = "\n  atmosphere:\n";
+  const size_t at = text.find(key);
+  if (at == std::string::npos) throw std::logic_error("PaperWithoutAtmosphere: no atmosphere section");
+  size_t end = at + key.size();
+  while (end < text.size() && text.compare(end, 4, "    ") == 0) {
+    const size_t eol = text.find('\n', end);
+    end = eol == std::string::npos ? text.size() : eol + 1;
+  }
+  text.erase(at + 1, end - (at + 1));
+  return text;
+}
+
+RenderConfig WithoutAtmosphere(RenderConfig config) {
+  config.atmosphere.reset();
+  return config;
+}
+
 }  // namespace irtrack::render::rendertest

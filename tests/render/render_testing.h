@@ -44,4 +44,12 @@ RenderConfig WithoutPatterns(RenderConfig config);
 // (it must occur).
 std::string PaperTextWith(const std::string& from, const std::string& to);
 
+// The reference YAML text without its render.atmosphere section (the keys
+// under `  atmosphere:`; it must occur): the scenario as it was before
+// issue 25, with no atmospheric absorption.
+std::string PaperWithoutAtmosphere();
+
+// `ref.config` without the atmosphere section.
+RenderConfig WithoutAtmosphere(RenderConfig config);
+
 }  // namespace irtrack::render::rendertest
