@@ -361,7 +361,13 @@ TruthTrajectory SimulateFlight(const VehicleConfig& vehicle, const PitchProgram&
   if (!past_apogee) {
     throw RuntimeFailure("trajectory reached the ground without an apogee after cut-off");
   }
-  return TruthTrajectory(std::move(samples), std::move(events));
+  TruthTrajectory truth(std::move(samples), std::move(events));
+  TruthDraws flown;
+  flown.kick_angle_rad = program.kick_angle_rad;
+  flown.azimuth_rad = site.azimuth_rad;
+  flown.launch_site = site.geodetic;
+  truth.set_draws(flown);
+  return truth;
 }
 
 }  // namespace irtrack::sim

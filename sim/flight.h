@@ -53,6 +53,11 @@ struct VehicleConfig {
   // the table as given. The estimator sees the draw only as the oracle
   // drag_model: vehicle (the truth's own aerodynamics).
   double cd_dispersion_log_sigma = 0.0;
+  // Monte Carlo dispersions (sim/scenario.h DrawTruth), 0: none. The truth
+  // flies thrust_vac_n x U(1 - f, 1 + f) and burn_time_s x U(1 - f, 1 + f)
+  // with the same propellant mass (so the mass flow and the Isp change).
+  double thrust_dispersion_fraction = 0.0;
+  double burn_time_dispersion_fraction = 0.0;
   double cl_alpha_per_rad = 0.0;      // [1/rad] lift slope during boost
   double attitude_time_constant_s = 0.0;  // [s] first-order lag tau
 
@@ -66,11 +71,19 @@ struct PitchProgram {
   double kick_duration_s = 0.0;    // [s] t_k
   double kick_angle_rad = 0.0;     // [rad] tilt from vertical at the end of the kick
   double cutoff_time_s = 0.0;      // [s] commanded cut-off (<= burn time)
+  // [rad] Monte Carlo dispersion: the truth's kick angle is
+  // kick_angle_rad + U(-d, d) (DrawTruth); 0: none.
+  double kick_angle_dispersion_rad = 0.0;
 };
 
 struct LaunchSite {
   Geodetic geodetic;           // pad position
   double azimuth_rad = 0.0;    // [rad] flight azimuth, clockwise from north
+  // Monte Carlo dispersions (DrawTruth), 0: none. The truth flies the
+  // azimuth + U(-d, d) from a pad moved by a uniform draw in a disc of
+  // radius site_dispersion_m on the local tangent plane (height unchanged).
+  double azimuth_dispersion_rad = 0.0;  // [rad] d
+  double site_dispersion_m = 0.0;       // [m] disc radius
 };
 
 struct FlightOptions {
@@ -104,6 +117,30 @@ struct FlightEvent {
   TrajectoryState state;
 };
 
+// What a scenario seed's Monte Carlo dispersions drew for the truth
+// (DrawTruth in sim/scenario.h) and what the truth flew. The defaults are
+// "no dispersion"; SimulateFlight fills the flown kick angle, azimuth and
+// pad from its inputs, SimulateScenario sets the whole draw.
+struct TruthDraws {
+  double cd_scale = 1.0;         // factor on the C_D table (vehicle.cd_dispersion_log_sigma)
+  double thrust_scale = 1.0;     // factor on thrust_vac_n
+  double burn_time_scale = 1.0;  // factor on burn_time_s and on the pitch program's cut-off
+  double kick_angle_offset_rad = 0.0;  // [rad] added to the nominal kick angle
+  double azimuth_offset_rad = 0.0;     // [rad] added to the nominal launch azimuth
+  // [m] the pad's offset from the nominal one, east and north on the
+  // nominal pad's tangent plane.
+  Eigen::Vector2d site_offset_en_m = Eigen::Vector2d::Zero();
+  double kick_angle_rad = 0.0;   // [rad] kick angle flown
+  double azimuth_rad = 0.0;      // [rad] launch azimuth flown
+  Geodetic launch_site;          // pad flown
+
+  // Whether anything but the C_D scale differs from the nominal flight.
+  bool HasFlightDispersion() const {
+    return thrust_scale != 1.0 || burn_time_scale != 1.0 || kick_angle_offset_rad != 0.0 ||
+           azimuth_offset_rad != 0.0 || site_offset_en_m != Eigen::Vector2d::Zero();
+  }
+};
+
 // The truth trajectory: samples every sample_step_s plus one at each event,
 // and quintic Hermite interpolation (position, velocity, acceleration at both
 // ends: error ~ h^6, < 1e-9 m at 0.02 s) between them. The cut-off is stored
@@ -128,14 +165,17 @@ class TruthTrajectory {
 
   // The factor on the vehicle's C_D table this truth flew (the seed's
   // Monte Carlo dispersion, set by SimulateScenario; 1 without one).
-  double cd_scale() const { return cd_scale_; }
-  void set_cd_scale(double scale) { cd_scale_ = scale; }
+  double cd_scale() const { return draws_.cd_scale; }
+  void set_cd_scale(double scale) { draws_.cd_scale = scale; }
+  // All of the seed's draws and the values flown (TruthDraws).
+  const TruthDraws& draws() const { return draws_; }
+  void set_draws(const TruthDraws& draws) { draws_ = draws; }
 
  private:
   size_t IntervalIndex(double t_s) const;
   std::vector<TrajectoryState> samples_;
   std::vector<FlightEvent> events_;
-  double cd_scale_ = 1.0;
+  TruthDraws draws_;
 };
 
 // Flies the vehicle from the pad to impact. Throws RuntimeFailure if the

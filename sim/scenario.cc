@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -42,21 +43,43 @@ VehicleConfig ReadVehicle(const ConfigReader& r) {
     if (!(v.cd_mach[i] > v.cd_mach[i - 1])) r.Fail("cd_mach", "must be strictly ascending");
   }
   v.cd_dispersion_log_sigma = r.NumberOr("cd_dispersion_log_sigma", 0.0, 0.0, 2.0);
+  v.thrust_dispersion_fraction = r.NumberOr("thrust_dispersion_fraction", 0.0, 0.0, 0.5);
+  v.burn_time_dispersion_fraction = r.NumberOr("burn_time_dispersion_fraction", 0.0, 0.0, 0.5);
   v.cl_alpha_per_rad = r.Number("cl_alpha_per_rad", 0.0, 100.0);
   v.attitude_time_constant_s = r.Number("attitude_time_constant_s", 1e-3, 100.0);
   r.RejectUnknownKeys();
   return v;
 }
 
-PitchProgram ReadPitchProgram(const ConfigReader& r, double burn_time_s) {
+PitchProgram ReadPitchProgram(const ConfigReader& r, const VehicleConfig& vehicle) {
+  const double burn_time_s = vehicle.burn_time_s;
   PitchProgram p;
   p.vertical_rise_s = r.Number("vertical_rise_s", 0.0, burn_time_s);
   p.kick_duration_s = r.Number("kick_duration_s", 1e-3, burn_time_s);
-  p.kick_angle_rad = DegToRad(r.Number("kick_angle_deg", 0.0, 90.0));
+  const double kick_deg = r.Number("kick_angle_deg", 0.0, 90.0);
+  p.kick_angle_rad = DegToRad(kick_deg);
+  const double kick_dispersion_deg = r.NumberOr("kick_angle_dispersion_deg", 0.0, 0.0, 30.0);
+  if (kick_dispersion_deg > 0.0 &&
+      !(kick_deg - kick_dispersion_deg > 0.0 && kick_deg + kick_dispersion_deg < 90.0)) {
+    r.Fail("kick_angle_dispersion_deg",
+           "= " + FormatNumber(kick_dispersion_deg) + " would draw kick angles in [" +
+               FormatNumber(kick_deg - kick_dispersion_deg) + ", " +
+               FormatNumber(kick_deg + kick_dispersion_deg) +
+               "] deg: kick_angle_deg +- it must stay inside (0, 90) deg");
+  }
+  p.kick_angle_dispersion_rad = DegToRad(kick_dispersion_deg);
   p.cutoff_time_s = r.NumberOr("cutoff_time_s", burn_time_s, 0.1, burn_time_s);
   if (p.vertical_rise_s + p.kick_duration_s > p.cutoff_time_s) {
     r.Fail("kick_duration_s", "vertical rise + kick must end before cut-off (" +
                                   FormatNumber(p.cutoff_time_s) + " s)");
+  }
+  // The cut-off scales with the dispersed burn time (DrawTruth): the
+  // vertical rise and kick, which do not, must end before the shortest.
+  const double shortest_cutoff_s = p.cutoff_time_s * (1.0 - vehicle.burn_time_dispersion_fraction);
+  if (p.vertical_rise_s + p.kick_duration_s > shortest_cutoff_s) {
+    r.Fail("kick_duration_s",
+           "vertical rise + kick must end before the shortest dispersed cut-off (" +
+               FormatNumber(shortest_cutoff_s) + " s = cut-off x (1 - vehicle.burn_time_dispersion_fraction))");
   }
   r.RejectUnknownKeys();
   return p;
@@ -88,6 +111,49 @@ CameraConfig ReadCamera(const ConfigReader& r) {
   return c;
 }
 
+// A uniform draw in (0, 1) that is a pure function of (seed, stream): the
+// first of the two uniforms of NormalFromSeed (core/mix64.h), the same
+// SplitMix64 hash of the seed and a stream id.
+double UniformFromSeed(std::uint64_t seed, std::uint64_t stream) {
+  const std::uint64_t a = Mix64(Mix64(seed) ^ stream);
+  return (static_cast<double>(a >> 11) + 0.5) * 0x1.0p-53;
+}
+
+// Uniform in (-1, 1), symmetric about 0.
+double SymmetricUniformFromSeed(std::uint64_t seed, std::uint64_t stream) {
+  return 2.0 * UniformFromSeed(seed, stream) - 1.0;
+}
+
+// The scenario's vehicle, pitch program and launch site with `draws` applied.
+VehicleConfig DrawnVehicle(const Scenario& scenario, const TruthDraws& draws) {
+  VehicleConfig vehicle = scenario.vehicle;
+  for (double& cd : vehicle.cd) cd *= draws.cd_scale;
+  vehicle.thrust_vac_n *= draws.thrust_scale;
+  // Same propellant over a longer or shorter burn: the mass flow
+  // (VehicleConfig::MassFlow) scales by 1 / burn_time_scale, and with the
+  // thrust the vacuum Isp by thrust_scale x burn_time_scale.
+  vehicle.burn_time_s *= draws.burn_time_scale;
+  return vehicle;
+}
+
+PitchProgram DrawnPitchProgram(const Scenario& scenario, const TruthDraws& draws) {
+  PitchProgram program = scenario.pitch_program;
+  program.kick_angle_rad = draws.kick_angle_rad;
+  // The cut-off (the parser's default is the burn-out) scales with the
+  // burn time: a default cut-off stays at the dispersed burn-out, a
+  // commanded one at the same fraction of it (and never after it).
+  program.cutoff_time_s = std::min(program.cutoff_time_s * draws.burn_time_scale,
+                                   scenario.vehicle.burn_time_s * draws.burn_time_scale);
+  return program;
+}
+
+LaunchSite DrawnLaunchSite(const Scenario& scenario, const TruthDraws& draws) {
+  LaunchSite site = scenario.launch;
+  site.geodetic = draws.launch_site;
+  site.azimuth_rad = draws.azimuth_rad;
+  return site;
+}
+
 }  // namespace
 
 Scenario ParseScenario(const ConfigReader& root) {
@@ -106,10 +172,12 @@ Scenario ParseScenario(const ConfigReader& root) {
     const ConfigReader r = root.Map("launch");
     s.launch.geodetic = ReadGeodetic(r, -500.0, 10000.0);
     s.launch.azimuth_rad = DegToRad(r.Number("azimuth_deg", -360.0, 360.0));
+    s.launch.azimuth_dispersion_rad = DegToRad(r.NumberOr("azimuth_dispersion_deg", 0.0, 0.0, 180.0));
+    s.launch.site_dispersion_m = r.NumberOr("site_dispersion_m", 0.0, 0.0, 500e3);
     r.RejectUnknownKeys();
   }
   s.vehicle = ReadVehicle(root.Map("vehicle"));
-  s.pitch_program = ReadPitchProgram(root.Map("pitch_program"), s.vehicle.burn_time_s);
+  s.pitch_program = ReadPitchProgram(root.Map("pitch_program"), s.vehicle);
   if (const auto r = root.OptionalMap("flight")) {
     s.flight.terminal_altitude_m = r->NumberOr("terminal_altitude_m", 100e3, 0.0, 1e6);
     s.flight.sample_step_s = r->NumberOr("sample_step_s", 0.02, 1e-3, 1.0);
@@ -154,6 +222,54 @@ double DispersedCdScale(const Scenario& scenario) {
   // renderer's (which mix the seed with a camera id and a small stream id).
   constexpr std::uint64_t kCdStream = 0x43445F6469737031ull;  // "CD_disp1"
   return std::exp(scenario.vehicle.cd_dispersion_log_sigma * NormalFromSeed(scenario.seed, kCdStream));
+}
+
+TruthDraws DrawTruth(const Scenario& scenario) {
+  // Each draw has its own stream of the seed (eight ASCII characters, like
+  // the C_D draw's "CD_disp1"), independent of the C_D, pose and renderer
+  // draws and of each other: adding one dispersion to a scenario does not
+  // change what the others draw.
+  constexpr std::uint64_t kThrustStream = 0x5448525553545F31ull;       // "THRUST_1"
+  constexpr std::uint64_t kBurnTimeStream = 0x4255524E54494D31ull;     // "BURNTIM1"
+  constexpr std::uint64_t kKickAngleStream = 0x4B49434B414E4731ull;    // "KICKANG1"
+  constexpr std::uint64_t kAzimuthStream = 0x415A494D55544831ull;      // "AZIMUTH1"
+  constexpr std::uint64_t kSiteRadiusStream = 0x534954455F524431ull;   // "SITE_RD1"
+  constexpr std::uint64_t kSiteBearingStream = 0x534954455F415A31ull;  // "SITE_AZ1"
+  const std::uint64_t seed = scenario.seed;
+  TruthDraws d;
+  d.cd_scale = DispersedCdScale(scenario);
+  // A dispersion of 0 draws nothing, so the nominal values stay exact.
+  if (const double f = scenario.vehicle.thrust_dispersion_fraction; f > 0.0) {
+    d.thrust_scale = 1.0 + f * SymmetricUniformFromSeed(seed, kThrustStream);
+  }
+  if (const double f = scenario.vehicle.burn_time_dispersion_fraction; f > 0.0) {
+    d.burn_time_scale = 1.0 + f * SymmetricUniformFromSeed(seed, kBurnTimeStream);
+  }
+  d.kick_angle_rad = scenario.pitch_program.kick_angle_rad;
+  if (const double a = scenario.pitch_program.kick_angle_dispersion_rad; a > 0.0) {
+    d.kick_angle_offset_rad = a * SymmetricUniformFromSeed(seed, kKickAngleStream);
+    d.kick_angle_rad += d.kick_angle_offset_rad;
+  }
+  d.azimuth_rad = scenario.launch.azimuth_rad;
+  if (const double a = scenario.launch.azimuth_dispersion_rad; a > 0.0) {
+    d.azimuth_offset_rad = a * SymmetricUniformFromSeed(seed, kAzimuthStream);
+    d.azimuth_rad += d.azimuth_offset_rad;
+  }
+  d.launch_site = scenario.launch.geodetic;
+  if (const double r = scenario.launch.site_dispersion_m; r > 0.0) {
+    // Uniform in the disc: radius r sqrt(u), bearing 2 pi u'.
+    const double rho = r * std::sqrt(UniformFromSeed(seed, kSiteRadiusStream));
+    const double bearing = 2.0 * kPi * UniformFromSeed(seed, kSiteBearingStream);
+    d.site_offset_en_m = Eigen::Vector2d(rho * std::sin(bearing), rho * std::cos(bearing));
+    const Geodetic& pad = scenario.launch.geodetic;
+    const Eigen::Matrix3d enu_from_ecef = EnuFromEcef(pad.latitude_rad, pad.longitude_rad);
+    const Eigen::Vector3d moved_ecef =
+        EcefFromGeodetic(pad) + enu_from_ecef.transpose() *
+                                    Eigen::Vector3d(d.site_offset_en_m.x(), d.site_offset_en_m.y(), 0.0);
+    d.launch_site = GeodeticFromEcef(moved_ecef);
+    d.launch_site.height_m = pad.height_m;  // the tangent plane rises above the ellipsoid
+  }
+  return d;
 }
 
 PoseError DrawPoseError(const Scenario& scenario, size_t index) {
@@ -202,16 +318,23 @@ std::vector<SatelliteCamera> KnownCameras(const Scenario& scenario,
 }
 
 VehicleConfig TruthVehicle(const Scenario& scenario) {
-  VehicleConfig vehicle = scenario.vehicle;
-  const double scale = DispersedCdScale(scenario);
-  for (double& cd : vehicle.cd) cd *= scale;
-  return vehicle;
+  return DrawnVehicle(scenario, DrawTruth(scenario));
+}
+
+PitchProgram TruthPitchProgram(const Scenario& scenario) {
+  return DrawnPitchProgram(scenario, DrawTruth(scenario));
+}
+
+LaunchSite TruthLaunchSite(const Scenario& scenario) {
+  return DrawnLaunchSite(scenario, DrawTruth(scenario));
 }
 
 TruthTrajectory SimulateScenario(const Scenario& scenario) {
+  const TruthDraws draws = DrawTruth(scenario);
   TruthTrajectory truth =
-      SimulateFlight(TruthVehicle(scenario), scenario.pitch_program, scenario.launch, scenario.flight);
-  truth.set_cd_scale(DispersedCdScale(scenario));
+      SimulateFlight(DrawnVehicle(scenario, draws), DrawnPitchProgram(scenario, draws),
+                     DrawnLaunchSite(scenario, draws), scenario.flight);
+  truth.set_draws(draws);
   return truth;
 }
 

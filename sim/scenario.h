@@ -7,13 +7,17 @@
 // Keys (units in the names; every physical quantity is required):
 //   schema_version: 1
 //   scenario: {name, seed, epoch_utc}
-//   launch: {latitude_deg, longitude_deg, altitude_m, azimuth_deg}
+//   launch: {latitude_deg, longitude_deg, altitude_m, azimuth_deg,
+//            azimuth_dispersion_deg (0), site_dispersion_m (0)}
 //   vehicle: {launch_mass_kg, propellant_mass_kg, thrust_vac_n,
 //             nozzle_exit_area_m2, burn_time_s, reference_area_m2,
 //             cd_mach: [...], cd: [...], cl_alpha_per_rad,
-//             attitude_time_constant_s}
+//             attitude_time_constant_s, cd_dispersion_log_sigma (0),
+//             thrust_dispersion_fraction (0),
+//             burn_time_dispersion_fraction (0)}
 //   pitch_program: {vertical_rise_s, kick_duration_s, kick_angle_deg,
-//                   cutoff_time_s (optional, default: burn-out)}
+//                   cutoff_time_s (optional, default: burn-out),
+//                   kick_angle_dispersion_deg (0)}
 //   flight: {terminal_altitude_m (100 km), sample_step_s (0.02),
 //            max_duration_s (3600)}                        (optional)
 //   line_of_sight: {light_time (true), aberration (true),
@@ -27,6 +31,34 @@
 //                                   | {mode: track_center}},
 //                  knowledge: {pointing_sigma_urad, position_sigma_m}}
 //                                                          (optional, 0)
+//
+// Monte Carlo dispersions of the truth vehicle (optional; 0 or absent: the
+// nominal flight, exactly). Each is a pure function of (scenario.seed, the
+// draw's own stream) (DrawTruth), so one scenario and seed always fly the
+// same vehicle, and a campaign's seeds fly different ones:
+//   vehicle.cd_dispersion_log_sigma        [0, 2]: C_D table x exp(N(0, s^2));
+//   vehicle.thrust_dispersion_fraction     f in [0, 0.5]: thrust_vac_n x
+//                                          U(1 - f, 1 + f);
+//   vehicle.burn_time_dispersion_fraction  f in [0, 0.5]: burn_time_s x
+//                                          U(1 - f, 1 + f), the propellant
+//                                          mass unchanged (so the mass flow
+//                                          and the Isp change); the cut-off
+//                                          (burn-out, or a commanded
+//                                          cutoff_time_s) scales with it;
+//                                          vertical rise + kick must end
+//                                          before the shortest cut-off;
+//   pitch_program.kick_angle_dispersion_deg  d in [0, 30]: kick_angle_deg +
+//                                          U(-d, d), which must stay in
+//                                          (0, 90) deg;
+//   launch.azimuth_dispersion_deg          d in [0, 180]: azimuth_deg + U(-d, d);
+//   launch.site_dispersion_m               r in [0, 500 km]: the pad moved
+//                                          by a uniform draw in a disc of
+//                                          radius r (east/north on the
+//                                          pad's tangent plane, then back to
+//                                          latitude/longitude), height
+//                                          unchanged.
+// Only the truth flies the draws: the parsed Scenario keeps the nominal
+// values, and the TruthTrajectory records the draws (draws()).
 //
 // knowledge: how well the estimator knows the satellite's camera pose. The
 // truth (the rendered frames) uses the exact pose; each seed draws a
@@ -108,11 +140,21 @@ std::vector<SatelliteCamera> BuildCameras(const Scenario& scenario, const TruthT
 // (vehicle.cd_dispersion_log_sigma; 1 without a dispersion).
 double DispersedCdScale(const Scenario& scenario);
 
-// The vehicle the truth flies: the scenario's, its C_D table scaled by
-// DispersedCdScale.
-VehicleConfig TruthVehicle(const Scenario& scenario);
+// Everything this scenario's seed draws for the truth (the dispersions
+// above, each from its own stream of the seed; the nominal values where a
+// dispersion is 0) and the kick angle, azimuth and pad that result.
+TruthDraws DrawTruth(const Scenario& scenario);
 
-// Flies TruthVehicle(scenario).
+// What the truth flies, with DrawTruth(scenario): the vehicle (C_D table,
+// thrust and burn time scaled), the pitch program (kick angle offset,
+// cut-off scaled with the burn time and at most the burn time) and the
+// launch site (pad and azimuth). Without dispersions, the scenario's own.
+VehicleConfig TruthVehicle(const Scenario& scenario);
+PitchProgram TruthPitchProgram(const Scenario& scenario);
+LaunchSite TruthLaunchSite(const Scenario& scenario);
+
+// Flies TruthVehicle, TruthPitchProgram and TruthLaunchSite; the result
+// carries DrawTruth(scenario) (TruthTrajectory::draws()).
 TruthTrajectory SimulateScenario(const Scenario& scenario);
 
 // The pose errors a seed draws for satellite `index` (zero where its

@@ -56,6 +56,21 @@ std::string EventsYaml(const TruthTrajectory& truth) {
   out.SetDoublePrecision(12);
   out << YAML::BeginMap << YAML::Key << "schema_version" << YAML::Value << 1;
   out << YAML::Key << "cd_scale" << YAML::Value << truth.cd_scale();
+  // The seed's other dispersions (sim/scenario.h DrawTruth), only when it
+  // has some, so a file without them is unchanged.
+  const TruthDraws& draws = truth.draws();
+  if (draws.HasFlightDispersion()) {
+    out << YAML::Key << "draws" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "thrust_scale" << YAML::Value << draws.thrust_scale;
+    out << YAML::Key << "burn_time_scale" << YAML::Value << draws.burn_time_scale;
+    out << YAML::Key << "kick_angle_deg" << YAML::Value << RadToDeg(draws.kick_angle_rad);
+    out << YAML::Key << "azimuth_deg" << YAML::Value << RadToDeg(draws.azimuth_rad);
+    out << YAML::Key << "launch_lat_deg" << YAML::Value << RadToDeg(draws.launch_site.latitude_rad);
+    out << YAML::Key << "launch_lon_deg" << YAML::Value << RadToDeg(draws.launch_site.longitude_rad);
+    out << YAML::Key << "site_offset_east_m" << YAML::Value << draws.site_offset_en_m.x();
+    out << YAML::Key << "site_offset_north_m" << YAML::Value << draws.site_offset_en_m.y();
+    out << YAML::EndMap;
+  }
   out << YAML::Key << "events" << YAML::Value << YAML::BeginMap;
   for (const FlightEvent& e : truth.events()) {
     const Geodetic g = GeodeticFromEcef(e.state.position_ecef);
@@ -196,6 +211,35 @@ std::string SimulationSummary(const Scenario& scenario, const TruthTrajectory& t
   if (scenario.vehicle.cd_dispersion_log_sigma > 0.0) {
     out << "  C_D dispersion   x" << Fixed(DispersedCdScale(scenario), 4) << " (this seed's draw, log sigma "
         << Fixed(scenario.vehicle.cd_dispersion_log_sigma, 2) << ")\n";
+  }
+  // The seed's other draws (DrawTruth), each only if the scenario disperses it.
+  const TruthDraws& draws = truth.draws();
+  if (scenario.vehicle.thrust_dispersion_fraction > 0.0) {
+    out << "  thrust           x" << Fixed(draws.thrust_scale, 4) << " = "
+        << Fixed(scenario.vehicle.thrust_vac_n * draws.thrust_scale / 1e3, 1) << " kN vacuum (+-"
+        << Fixed(100.0 * scenario.vehicle.thrust_dispersion_fraction, 1) << " %)\n";
+  }
+  if (scenario.vehicle.burn_time_dispersion_fraction > 0.0) {
+    out << "  burn time        x" << Fixed(draws.burn_time_scale, 4) << " = "
+        << Fixed(scenario.vehicle.burn_time_s * draws.burn_time_scale, 2) << " s (+-"
+        << Fixed(100.0 * scenario.vehicle.burn_time_dispersion_fraction, 1) << " %)\n";
+  }
+  if (scenario.pitch_program.kick_angle_dispersion_rad > 0.0) {
+    out << "  kick angle       " << Fixed(RadToDeg(draws.kick_angle_rad), 2) << " deg (nominal "
+        << Fixed(RadToDeg(scenario.pitch_program.kick_angle_rad), 2) << " +- "
+        << Fixed(RadToDeg(scenario.pitch_program.kick_angle_dispersion_rad), 2) << ")\n";
+  }
+  if (scenario.launch.azimuth_dispersion_rad > 0.0) {
+    out << "  launch azimuth   " << Fixed(RadToDeg(draws.azimuth_rad), 2) << " deg (nominal "
+        << Fixed(RadToDeg(scenario.launch.azimuth_rad), 2) << " +- "
+        << Fixed(RadToDeg(scenario.launch.azimuth_dispersion_rad), 2) << ")\n";
+  }
+  if (scenario.launch.site_dispersion_m > 0.0) {
+    out << "  launch site      (" << Fixed(RadToDeg(draws.launch_site.latitude_rad), 4) << ", "
+        << Fixed(RadToDeg(draws.launch_site.longitude_rad), 4) << ") deg, "
+        << Fixed(draws.site_offset_en_m.x() / 1e3, 1) << " km east and "
+        << Fixed(draws.site_offset_en_m.y() / 1e3, 1) << " km north of the nominal pad (disc of "
+        << Fixed(scenario.launch.site_dispersion_m / 1e3, 1) << " km)\n";
   }
   out << "  ground range     " << Fixed(range_km, 1) << " km\n";
   out << "  apogee           " << Fixed(apogee_km, 1) << " km\n";

@@ -25,7 +25,10 @@ namespace irtrack::sim {
 // trajectory.csv text, sampled every 1/rate_hz from launch to impact (and the impact itself).
 std::string TrajectoryCsv(const TruthTrajectory& truth, double rate_hz);
 // events.yaml text: the truth's C_D dispersion factor (cd_scale, 1 without
-// one) and the flight events with their time and state.
+// one), its other Monte Carlo draws when it has any (draws: thrust_scale,
+// burn_time_scale, kick_angle_deg, azimuth_deg, launch_lat_deg,
+// launch_lon_deg, site_offset_east_m, site_offset_north_m; TruthDraws) and
+// the flight events with their time and state.
 std::string EventsYaml(const TruthTrajectory& truth);
 // `camera_extra`, when not empty, holds one YAML map per camera whose keys
 // are appended to that camera's entry after the keys above (the renderer's

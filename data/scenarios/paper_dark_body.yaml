@@ -22,6 +22,16 @@ launch:
   longitude_deg: 2.0
   altitude_m: 0.0
   azimuth_deg: 45.0          # heading north-east
+  # Monte Carlo dispersions (issue 25; sim/scenario.h): each seed flies its
+  # own vehicle. The heading is 45 +- 20 deg (uniform): +- 30 deg took the
+  # flight out of the cameras' fixed 2 x 1.6 deg field (~1290 x 1030 km
+  # around 39 N, 6 E) in 21 % of 200 seeds, +- 20 deg in 17 %, about the
+  # 15 % that the thrust and burn-time draws alone give (the long flights,
+  # up to ~2100 km; the boost is in both fields in every seed).
+  azimuth_dispersion_deg: 20.0
+  # The pad anywhere within 50 km of the nominal one (uniform in the disc,
+  # height unchanged): the launch point is not known in advance either.
+  site_dispersion_m: 50000.0
 
 vehicle:
   launch_mass_kg: 18000.0
@@ -37,6 +47,11 @@ vehicle:
   # spread as the estimator's prior on ln(beta) (estimate: below), so a
   # Monte Carlo samples the drag error the impact ellipse claims to cover.
   cd_dispersion_log_sigma: 0.3
+  # Thrust and burn time +-15 % (uniform), each from its own draw: the same
+  # propellant burnt faster or slower (mass flow and Isp change with them),
+  # so burn-out comes at 68-92 s and the burn-out speed varies.
+  thrust_dispersion_fraction: 0.15
+  burn_time_dispersion_fraction: 0.15
   cl_alpha_per_rad: 2.5
   attitude_time_constant_s: 0.5
 
@@ -44,6 +59,9 @@ pitch_program:
   vertical_rise_s: 8.0
   kick_duration_s: 12.0
   kick_angle_deg: 40.0
+  # Each seed's kick angle is 40 +- 15 deg (uniform, 25-55 deg): lofted to
+  # depressed trajectories around the nominal one.
+  kick_angle_dispersion_deg: 15.0
 
 flight:
   terminal_altitude_m: 100000.0
@@ -117,6 +135,24 @@ render:
     clutter_rms_fraction: 0.03
     clutter_scale_px: 48.0
     clutter_drift_px_per_s: [0.05, 0.02]
+  # In-band absorption of the target's radiance on its way up (issue 25,
+  # render/atmosphere_transmission.h): T = exp(-tau0 exp(-h / H) AirMass),
+  # AirMass = 1.34 along both views (48 deg elevation at the launch site).
+  # CO2 is well mixed, so its density falls with the pressure scale height
+  # (~7-8 km); at 4.3 um the band's transmission lives in the wings of
+  # pressure-broadened lines, whose absorption per molecule also falls with
+  # pressure, so the band-averaged optical depth falls about twice as fast:
+  # H = 4 km. tau0 = 50 (band average; the line centres are far more
+  # opaque) puts the burn-through (T = 0.5) at 18.3 km, 50 s after launch;
+  # the plume, ~1e3 times brighter than the faintest detectable source,
+  # rises above the noise (peak SNR 5) at 9.5 km, 37 s, with T ~ 2e-3.
+  # (With H = 7.5 km, tau0 = 50-200 would put the burn-through at 34-45 km
+  # and the first detection at ~18-28 km.) The reentry heating is absorbed
+  # the same way: brightest at ~20 km (T ~ 0.6), lost below ~8.5 km.
+  # Without this section nothing is absorbed (the plume shows from the pad).
+  atmosphere:
+    zenith_optical_depth: 50.0        # in-band, vertical, from sea level to space
+    absorber_scale_height_m: 4000.0   # e-folding height of the in-band optical depth
 
 # The estimator. The paper's ballistic-phase method, with the terminal-phase
 # drag an observer would assume: a ballistic coefficient m / (C_D S) of the

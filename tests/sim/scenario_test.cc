@@ -8,9 +8,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
+#include <string>
+#include <vector>
 
 #include "apps/scenario_file.h"
 #include "core/error.h"
@@ -356,6 +360,289 @@ TEST(PoseKnowledge, WithPoseErrorMovesTheImageByTheAngle) {
   const SatelliteCamera shifted = WithPoseError(camera, offset);
   EXPECT_EQ(shifted.cam_from_ecef, camera.cam_from_ecef);
   EXPECT_EQ(shifted.position_ecef - camera.position_ecef, Eigen::Vector3d(0.0, 0.0, 1000.0));
+}
+
+}  // namespace
+}  // namespace irtrack::sim
+
+// Issue 25: Monte Carlo dispersions of the truth vehicle (thrust, burn
+// time, kick angle, launch azimuth and pad), each a pure function of the
+// seed and its own stream (DrawTruth).
+namespace irtrack::sim {
+namespace {
+
+// `text` with `lines` inserted after the (unique) line that contains `anchor`.
+std::string InsertAfterLine(std::string text, const std::string& anchor, const std::string& lines) {
+  const size_t at = text.find(anchor);
+  EXPECT_NE(at, std::string::npos) << "no line contains '" << anchor << "'";
+  EXPECT_EQ(text.find(anchor, at + 1), std::string::npos) << "'" << anchor << "' is not unique";
+  if (at == std::string::npos) return text;
+  const size_t end = text.find('\n', at);
+  text.insert(end + 1, lines);
+  return text;
+}
+
+struct Dispersions {
+  std::string thrust = "0.15", burn_time = "0.15", kick_deg = "15.0", azimuth_deg = "20.0",
+              site_m = "50000.0";
+};
+
+// paper.yaml with the dispersion keys (the issue's values by default).
+std::string DispersedText(const Dispersions& d = {}) {
+  std::string text = PaperText();
+  text = InsertAfterLine(text, "  azimuth_deg: 45.0", "  azimuth_dispersion_deg: " + d.azimuth_deg +
+                                                          "\n  site_dispersion_m: " + d.site_m + "\n");
+  text = InsertAfterLine(text, "  cd_dispersion_log_sigma: 0.3",
+                         "  thrust_dispersion_fraction: " + d.thrust +
+                             "\n  burn_time_dispersion_fraction: " + d.burn_time + "\n");
+  text = InsertAfterLine(text, "  kick_angle_deg: 40.0", "  kick_angle_dispersion_deg: " + d.kick_deg + "\n");
+  return text;
+}
+
+Scenario Parsed(const std::string& text) { return ParseScenario(ConfigReader::FromString(text, "edited.yaml")); }
+
+TEST(DrawTruth, PaperYamlHasNoFlightDispersionAndDarkBodyHasTheIssuesValues) {
+  // paper.yaml's results must not change: it disperses the C_D only.
+  const Scenario& paper = PaperScenario();
+  EXPECT_EQ(paper.vehicle.thrust_dispersion_fraction, 0.0);
+  EXPECT_EQ(paper.vehicle.burn_time_dispersion_fraction, 0.0);
+  EXPECT_EQ(paper.pitch_program.kick_angle_dispersion_rad, 0.0);
+  EXPECT_EQ(paper.launch.azimuth_dispersion_rad, 0.0);
+  EXPECT_EQ(paper.launch.site_dispersion_m, 0.0);
+  EXPECT_FALSE(PaperTruth().draws().HasFlightDispersion());
+  const Scenario dark = ParseScenario(ConfigReader::FromFile(testutil::DataPath("scenarios/paper_dark_body.yaml")));
+  EXPECT_EQ(dark.vehicle.thrust_dispersion_fraction, 0.15);
+  EXPECT_EQ(dark.vehicle.burn_time_dispersion_fraction, 0.15);
+  EXPECT_DOUBLE_EQ(RadToDeg(dark.pitch_program.kick_angle_dispersion_rad), 15.0);
+  EXPECT_DOUBLE_EQ(RadToDeg(dark.pitch_program.kick_angle_rad), 40.0);  // 25-55 deg
+  EXPECT_GT(dark.launch.azimuth_dispersion_rad, 0.0);
+  EXPECT_GT(dark.launch.site_dispersion_m, 0.0);
+}
+
+// 0 (or absent) draws nothing: the truth is the nominal vehicle, bit for bit.
+TEST(DrawTruth, ZeroDispersionFliesExactlyTheNominalVehicle) {
+  const Scenario& absent = PaperScenario();
+  const Scenario zero = Parsed(DispersedText({"0", "0.0", "0", "0.0", "0"}));
+  for (const Scenario* s : {&absent, &zero}) {
+    const TruthDraws d = DrawTruth(*s);
+    EXPECT_EQ(d.cd_scale, DispersedCdScale(*s));
+    EXPECT_EQ(d.thrust_scale, 1.0);
+    EXPECT_EQ(d.burn_time_scale, 1.0);
+    EXPECT_EQ(d.kick_angle_offset_rad, 0.0);
+    EXPECT_EQ(d.azimuth_offset_rad, 0.0);
+    EXPECT_EQ(d.site_offset_en_m, Eigen::Vector2d::Zero());
+    EXPECT_FALSE(d.HasFlightDispersion());
+    EXPECT_EQ(TruthVehicle(*s).thrust_vac_n, s->vehicle.thrust_vac_n);
+    EXPECT_EQ(TruthVehicle(*s).burn_time_s, s->vehicle.burn_time_s);
+    EXPECT_EQ(TruthVehicle(*s).propellant_mass_kg, s->vehicle.propellant_mass_kg);
+    const PitchProgram p = TruthPitchProgram(*s);
+    EXPECT_EQ(p.kick_angle_rad, s->pitch_program.kick_angle_rad);
+    EXPECT_EQ(p.cutoff_time_s, s->pitch_program.cutoff_time_s);
+    const LaunchSite site = TruthLaunchSite(*s);
+    EXPECT_EQ(site.azimuth_rad, s->launch.azimuth_rad);
+    EXPECT_EQ(site.geodetic.latitude_rad, s->launch.geodetic.latitude_rad);
+    EXPECT_EQ(site.geodetic.longitude_rad, s->launch.geodetic.longitude_rad);
+    EXPECT_EQ(site.geodetic.height_m, s->launch.geodetic.height_m);
+  }
+  // The explicit zeros fly the same samples as the file without the keys.
+  const TruthTrajectory truth = SimulateScenario(zero);
+  ASSERT_EQ(truth.samples().size(), PaperTruth().samples().size());
+  for (size_t i = 0; i < truth.samples().size(); ++i) {
+    ASSERT_EQ(truth.samples()[i].t_s, PaperTruth().samples()[i].t_s) << i;
+    ASSERT_EQ(truth.samples()[i].position_ecef, PaperTruth().samples()[i].position_ecef) << i;
+    ASSERT_EQ(truth.samples()[i].velocity_ecef, PaperTruth().samples()[i].velocity_ecef) << i;
+  }
+}
+
+TEST(DrawTruth, DeterministicPerSeedAndDifferentBetweenSeeds) {
+  Scenario s = Parsed(DispersedText());
+  const TruthDraws a = DrawTruth(s), again = DrawTruth(s);
+  EXPECT_EQ(a.thrust_scale, again.thrust_scale);
+  EXPECT_EQ(a.burn_time_scale, again.burn_time_scale);
+  EXPECT_EQ(a.kick_angle_rad, again.kick_angle_rad);
+  EXPECT_EQ(a.azimuth_rad, again.azimuth_rad);
+  EXPECT_EQ(a.site_offset_en_m, again.site_offset_en_m);
+  EXPECT_TRUE(a.HasFlightDispersion());
+  const TruthTrajectory first = SimulateScenario(s);
+  EXPECT_EQ(SimulateScenario(s).Event("impact").state.position_ecef, first.Event("impact").state.position_ecef);
+  // The truth carries what was drawn.
+  EXPECT_EQ(first.draws().thrust_scale, a.thrust_scale);
+  EXPECT_EQ(first.draws().burn_time_scale, a.burn_time_scale);
+  EXPECT_EQ(first.draws().kick_angle_rad, a.kick_angle_rad);
+  EXPECT_EQ(first.draws().azimuth_rad, a.azimuth_rad);
+  EXPECT_EQ(first.draws().launch_site.latitude_rad, a.launch_site.latitude_rad);
+  EXPECT_EQ(first.cd_scale(), a.cd_scale);
+  EXPECT_EQ(GeodeticFromEcef(first.Event("launch").state.position_ecef).longitude_rad,
+            GeodeticFromEcef(EcefFromGeodetic(a.launch_site)).longitude_rad);
+  // Every draw differs between seeds (50 seeds, as a campaign of 50 runs).
+  std::set<double> thrust, burn, kick, azimuth, east;
+  for (int k = 0; k < 50; ++k) {
+    s.seed = 5000 + 7 * k;
+    const TruthDraws d = DrawTruth(s);
+    thrust.insert(d.thrust_scale);
+    burn.insert(d.burn_time_scale);
+    kick.insert(d.kick_angle_rad);
+    azimuth.insert(d.azimuth_rad);
+    east.insert(d.site_offset_en_m.x());
+  }
+  for (const auto* set : {&thrust, &burn, &kick, &azimuth, &east}) EXPECT_EQ(set->size(), 50u);
+  const TruthTrajectory other = SimulateScenario(s);
+  EXPECT_GT((other.Event("impact").state.position_ecef - first.Event("impact").state.position_ecef).norm(), 1e3);
+}
+
+// Over many seeds each draw is uniform in its range: inside the bounds,
+// the mean at the nominal, the spread of a uniform, the extremes near the
+// bounds; the draws are mutually uncorrelated (own streams).
+TEST(DrawTruth, EachDrawIsUniformInItsRange) {
+  Scenario s = Parsed(DispersedText());
+  const int n = 4000;
+  const double f = 0.15, kick_rad = DegToRad(15.0), az_rad = DegToRad(20.0), radius_m = 50e3;
+  struct Stats {
+    double sum = 0.0, sum2 = 0.0, min = 1e300, max = -1e300;
+    void Add(double x) {
+      sum += x;
+      sum2 += x * x;
+      min = std::min(min, x);
+      max = std::max(max, x);
+    }
+  };
+  // Each in units of its half-width, about its nominal: U(-1, 1).
+  Stats thrust, burn, kick, azimuth;
+  double r2 = 0.0, max_r = 0.0, cross = 0.0, east_sum = 0.0, north_sum = 0.0;
+  int inner = 0;
+  for (int k = 0; k < n; ++k) {
+    s.seed = 100000 + k;
+    const TruthDraws d = DrawTruth(s);
+    thrust.Add((d.thrust_scale - 1.0) / f);
+    burn.Add((d.burn_time_scale - 1.0) / f);
+    kick.Add((d.kick_angle_rad - s.pitch_program.kick_angle_rad) / kick_rad);
+    azimuth.Add((d.azimuth_rad - s.launch.azimuth_rad) / az_rad);
+    cross += (d.thrust_scale - 1.0) / f * (d.burn_time_scale - 1.0) / f;
+    const double rho = d.site_offset_en_m.norm();
+    r2 += rho * rho;
+    max_r = std::max(max_r, rho);
+    inner += rho < 0.5 * radius_m ? 1 : 0;
+    east_sum += d.site_offset_en_m.x();
+    north_sum += d.site_offset_en_m.y();
+    if (k < 100) {
+      // The pad is on the ground (height unchanged), rho from the nominal
+      // one on the tangent plane: along the ground R atan(rho / R) ~ rho -
+      // rho^3 / (3 R^2) (1.0 m at 50 km; the radius of curvature varies by
+      // 0.5 % with the direction here, 5 mm of it).
+      EXPECT_EQ(d.launch_site.height_m, s.launch.geodetic.height_m);
+      constexpr double kEarthRadiusM = 6371e3;
+      EXPECT_NEAR(GeodesicInverse(s.launch.geodetic, d.launch_site).distance_m,
+                  rho - rho * rho * rho / (3.0 * kEarthRadiusM * kEarthRadiusM), 0.02);
+      EXPECT_EQ(TruthLaunchSite(s).geodetic.latitude_rad, d.launch_site.latitude_rad);
+    }
+  }
+  // U(-1, 1): mean 0 and sd 1/sqrt(3); tolerances 4 standard errors (the sd
+  // of x^2 for U(-1, 1) is 2/sqrt(45)); with 4000 draws the extremes are
+  // within ~1e-3 of the bounds.
+  for (const Stats* st : {&thrust, &burn, &kick, &azimuth}) {
+    const double mean = st->sum / n, sd = std::sqrt(st->sum2 / n - mean * mean);
+    EXPECT_NEAR(mean, 0.0, 4.0 / std::sqrt(3.0 * n));
+    EXPECT_NEAR(sd * sd, 1.0 / 3.0, 4.0 * 2.0 / std::sqrt(45.0 * n));
+    EXPECT_GE(st->min, -1.0);
+    EXPECT_LE(st->max, 1.0);
+    EXPECT_LT(st->min, -0.99);
+    EXPECT_GT(st->max, 0.99);
+  }
+  PrintFigure("thrust scale over 4000 seeds: min", 1.0 + f * thrust.min, "");
+  PrintFigure("thrust scale over 4000 seeds: max", 1.0 + f * thrust.max, "");
+  PrintFigure("kick angle over 4000 seeds: min", RadToDeg(s.pitch_program.kick_angle_rad + kick_rad * kick.min), "deg");
+  PrintFigure("kick angle over 4000 seeds: max", RadToDeg(s.pitch_program.kick_angle_rad + kick_rad * kick.max), "deg");
+  EXPECT_NEAR(cross / n, 0.0, 4.0 / 3.0 / std::sqrt(n)) << "thrust and burn time draws are independent";
+  // Uniform in the disc: E[rho^2] = R^2 / 2 (sd of rho^2 / R^2: 1/sqrt(12)),
+  // a quarter inside R/2, centred on the nominal pad.
+  EXPECT_LE(max_r, radius_m);
+  EXPECT_GT(max_r, 0.995 * radius_m);
+  EXPECT_NEAR(r2 / n / (radius_m * radius_m), 0.5, 4.0 / std::sqrt(12.0 * n));
+  EXPECT_NEAR(static_cast<double>(inner) / n, 0.25, 4.0 * std::sqrt(0.25 * 0.75 / n));
+  EXPECT_NEAR(east_sum / n, 0.0, 4.0 * radius_m / 2.0 / std::sqrt(n));
+  EXPECT_NEAR(north_sum / n, 0.0, 4.0 * radius_m / 2.0 / std::sqrt(n));
+}
+
+// The burn time scales with the same propellant (the mass flow changes);
+// the cut-off follows it: the default (burn-out) and a commanded one alike.
+TEST(DrawTruth, ThrustAndBurnTimeScaleTheVehicleAndTheCutoff) {
+  Scenario s = Parsed(DispersedText());
+  const TruthDraws d = DrawTruth(s);
+  ASSERT_GT(std::abs(d.burn_time_scale - 1.0), 0.01) << "this seed draws almost no dispersion: pick another";
+  const VehicleConfig v = TruthVehicle(s);
+  EXPECT_EQ(v.thrust_vac_n, s.vehicle.thrust_vac_n * d.thrust_scale);
+  EXPECT_EQ(v.burn_time_s, s.vehicle.burn_time_s * d.burn_time_scale);
+  EXPECT_EQ(v.propellant_mass_kg, s.vehicle.propellant_mass_kg);
+  EXPECT_EQ(v.launch_mass_kg, s.vehicle.launch_mass_kg);
+  EXPECT_DOUBLE_EQ(v.MassFlow(), s.vehicle.MassFlow() / d.burn_time_scale);
+  EXPECT_EQ(TruthPitchProgram(s).cutoff_time_s, v.burn_time_s);
+  const TruthTrajectory truth = SimulateScenario(s);
+  EXPECT_EQ(truth.BurnoutTime(), v.burn_time_s);
+  EXPECT_NEAR(truth.Event("burnout").state.mass_kg, s.vehicle.DryMass(), 1e-6);  // all propellant burnt
+  // Thrust at lift-off: T_vac - p0 A_exit.
+  EXPECT_NEAR(truth.samples().front().thrust_n, v.thrust_vac_n - 101325.0 * v.nozzle_exit_area_m2, 1.0);
+  // A commanded cut-off keeps its share of the burn.
+  const Scenario commanded = Parsed(InsertAfterLine(DispersedText(), "  kick_angle_deg: 40.0", "  cutoff_time_s: 60.0\n"));
+  EXPECT_EQ(commanded.pitch_program.cutoff_time_s, 60.0);
+  EXPECT_DOUBLE_EQ(TruthPitchProgram(commanded).cutoff_time_s, 60.0 * d.burn_time_scale);
+  EXPECT_DOUBLE_EQ(SimulateScenario(commanded).BurnoutTime(), 60.0 * d.burn_time_scale);
+}
+
+TEST(ParseScenario, DispersionKeysAreRangeCheckedByKey) {
+  struct Case {
+    Dispersions d;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {{.thrust = "-0.1"}, "vehicle.thrust_dispersion_fraction: must be in [0, 0.5], got -0.1"},
+      {{.thrust = "0.6"}, "vehicle.thrust_dispersion_fraction: must be in [0, 0.5], got 0.6"},
+      {{.thrust = ".nan"}, "vehicle.thrust_dispersion_fraction: must be in"},
+      {{.burn_time = "-0.01"}, "vehicle.burn_time_dispersion_fraction: must be in [0, 0.5]"},
+      {{.burn_time = "0.51"}, "vehicle.burn_time_dispersion_fraction: must be in [0, 0.5]"},
+      {{.burn_time = ".nan"}, "vehicle.burn_time_dispersion_fraction: must be in"},
+      {{.kick_deg = "-1"}, "pitch_program.kick_angle_dispersion_deg: must be in [0, 30]"},
+      {{.kick_deg = "31"}, "pitch_program.kick_angle_dispersion_deg: must be in [0, 30]"},
+      {{.kick_deg = ".nan"}, "pitch_program.kick_angle_dispersion_deg: must be in"},
+      {{.azimuth_deg = "-5"}, "launch.azimuth_dispersion_deg: must be in [0, 180]"},
+      {{.azimuth_deg = "181"}, "launch.azimuth_dispersion_deg: must be in [0, 180]"},
+      {{.azimuth_deg = ".nan"}, "launch.azimuth_dispersion_deg: must be in"},
+      {{.site_m = "-1"}, "launch.site_dispersion_m: must be in [0, 500000]"},
+      {{.site_m = "600000"}, "launch.site_dispersion_m: must be in [0, 500000]"},
+      {{.site_m = ".nan"}, "launch.site_dispersion_m: must be in"},
+      {{.site_m = "far"}, "launch.site_dispersion_m: must be a number, got 'far'"},
+  };
+  for (const Case& c : cases) {
+    const std::string error = ParseError(DispersedText(c.d));
+    EXPECT_THAT(error, HasSubstr("edited.yaml:"));
+    EXPECT_THAT(error, HasSubstr(c.message));
+  }
+  // The limits themselves are accepted.
+  EXPECT_NO_THROW(Parsed(DispersedText({"0.5", "0.5", "30", "180", "500000"})));
+  // The dispersed kick angle must stay in (0, 90) deg: 40 +- 30 does, 40 +-
+  // 15 around 10 or 80 does not.
+  EXPECT_NO_THROW(Parsed(DispersedText({.kick_deg = "30"})));
+  EXPECT_THAT(ParseError(Edited("kick_angle_deg: 40.0", "kick_angle_deg: 10.0\n  kick_angle_dispersion_deg: 15.0")),
+              HasSubstr("pitch_program.kick_angle_dispersion_deg: = 15 would draw kick angles in [-5, 25] deg: "
+                        "kick_angle_deg +- it must stay inside (0, 90) deg"));
+  EXPECT_THAT(ParseError(Edited("kick_angle_deg: 40.0", "kick_angle_deg: 80.0\n  kick_angle_dispersion_deg: 10.0")),
+              HasSubstr("pitch_program.kick_angle_dispersion_deg: = 10 would draw kick angles in [70, 90] deg"));
+  // Vertical rise + kick (8 + 60 s) must end before the shortest cut-off:
+  // 80 x (1 - 0.15) = 68 s does, 80 x (1 - 0.2) = 64 s does not.
+  const std::string long_kick = "kick_duration_s: 60.0";
+  EXPECT_NO_THROW(Parsed(Edited("kick_duration_s: 12.0", long_kick)));
+  std::string text = DispersedText();
+  text.replace(text.find("kick_duration_s: 12.0"), 21, long_kick);
+  EXPECT_NO_THROW(Parsed(text));
+  text.replace(text.find("burn_time_dispersion_fraction: 0.15"), 35, "burn_time_dispersion_fraction: 0.2");
+  EXPECT_THAT(ParseError(text), HasSubstr("pitch_program.kick_duration_s: vertical rise + kick must end before the "
+                                          "shortest dispersed cut-off (64 s"));
+  // Unknown keys are still rejected, in each section.
+  EXPECT_THAT(ParseError(InsertAfterLine(DispersedText(), "  azimuth_deg: 45.0", "  azimuth_dispersion: 5.0\n")),
+              HasSubstr("launch.azimuth_dispersion: unknown key"));
+  EXPECT_THAT(ParseError(InsertAfterLine(DispersedText(), "  kick_angle_deg: 40.0", "  kick_dispersion_deg: 5.0\n")),
+              HasSubstr("pitch_program.kick_dispersion_deg: unknown key"));
+  EXPECT_THAT(ParseError(InsertAfterLine(DispersedText(), "  cd_dispersion_log_sigma: 0.3", "  thrust_dispersion: 0.1\n")),
+              HasSubstr("vehicle.thrust_dispersion: unknown key"));
 }
 
 }  // namespace

@@ -179,5 +179,36 @@ TEST(SimulationSummary, SaysPlainlyWhenACameraNeverSeesTheTarget) {
   EXPECT_THAT(summary, Not(::testing::ContainsRegex("camera sat1: [^\n]*NEVER SEES")));
 }
 
+// Issue 25: a truth with flight dispersions records its draws in
+// events.yaml and the summary prints them; without them neither changes.
+TEST(EventsYaml, RecordsTheSeedsDrawsOnlyWhenTheFlightIsDispersed) {
+  EXPECT_FALSE(YAML::Load(EventsYaml(PaperTruth()))["draws"]) << "paper.yaml disperses the C_D only";
+  EXPECT_THAT(SimulationSummary(PaperScenario(), PaperTruth(), PaperCameras()), Not(HasSubstr("kick angle")));
+  Scenario s = PaperScenario();
+  s.vehicle.thrust_dispersion_fraction = 0.15;
+  s.vehicle.burn_time_dispersion_fraction = 0.15;
+  s.pitch_program.kick_angle_dispersion_rad = DegToRad(15.0);
+  s.launch.azimuth_dispersion_rad = DegToRad(20.0);
+  s.launch.site_dispersion_m = 50e3;
+  const TruthTrajectory truth = SimulateScenario(s);
+  const TruthDraws& d = truth.draws();
+  ASSERT_TRUE(d.HasFlightDispersion());
+  const YAML::Node draws = YAML::Load(EventsYaml(truth))["draws"];
+  ASSERT_TRUE(draws);
+  EXPECT_NEAR(draws["thrust_scale"].as<double>(), d.thrust_scale, 1e-11);  // 12 significant digits
+  EXPECT_NEAR(draws["burn_time_scale"].as<double>(), d.burn_time_scale, 1e-11);
+  EXPECT_NEAR(draws["kick_angle_deg"].as<double>(), RadToDeg(d.kick_angle_rad), 1e-9);
+  EXPECT_NEAR(draws["azimuth_deg"].as<double>(), RadToDeg(d.azimuth_rad), 1e-9);
+  EXPECT_NEAR(draws["launch_lat_deg"].as<double>(), RadToDeg(d.launch_site.latitude_rad), 1e-9);
+  EXPECT_NEAR(draws["launch_lon_deg"].as<double>(), RadToDeg(d.launch_site.longitude_rad), 1e-9);
+  EXPECT_NEAR(draws["site_offset_east_m"].as<double>(), d.site_offset_en_m.x(), 1e-6);
+  EXPECT_NEAR(draws["site_offset_north_m"].as<double>(), d.site_offset_en_m.y(), 1e-6);
+  const std::string summary = SimulationSummary(s, truth, BuildCameras(s, truth));
+  for (const char* line : {"  thrust           x", "  burn time        x", "  kick angle       ",
+                           "  launch azimuth   ", "  launch site      ("}) {
+    EXPECT_THAT(summary, HasSubstr(line));
+  }
+}
+
 }  // namespace
 }  // namespace irtrack::sim
