@@ -36,8 +36,19 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// 2: runs.csv appends truth_cd_scale; 3: and crlb_with_pose_cep50_km.
-constexpr int kCampaignVersion = 3;
+// 2: runs.csv appends truth_cd_scale; 3: and crlb_with_pose_cep50_km;
+// 4: a "boost" method row per run and the boost_* columns on every row.
+constexpr int kCampaignVersion = 4;
+
+// The boost fit's figures, on every row of a run (estimate/evaluation/report.h).
+const std::vector<std::string>& BoostColumns() {
+  static const std::vector<std::string> columns = {
+      "boost_converged",          "boost_launch_point_error_m",  "boost_launch_time_error_s",
+      "boost_burnout_position_error_m", "boost_burnout_velocity_error_mps", "boost_burnout_time_error_s",
+      "boost_impact_error_km",    "boost_cep50_km",              "boost_crlb_cep50_km",
+      "boost_nees",               "boost_truth_in_90_ellipse"};
+  return columns;
+}
 constexpr std::uint64_t kSeedMask = (std::uint64_t{1} << 62) - 1;  // scenario.seed's range
 
 std::string Trim(const std::string& s) {
@@ -281,6 +292,7 @@ CampaignDefinition MakeCampaignDefinition(const std::string& scenario_file, long
     const ScenarioFile s = d.JobScenario(c, 0);
     if (!s.render) throw ConfigError(scenario_file + ": render: is required but missing (a campaign renders frames)");
   }
+  d.methods = {"subpixel", "paper", "boost"};
   return d;
 }
 
@@ -295,6 +307,7 @@ std::vector<std::string> RunsColumns(const CampaignDefinition& definition) {
         "crlb_with_pose_cep50_km"}) {
     c.push_back(name);
   }
+  for (const std::string& name : BoostColumns()) c.push_back(name);
   return c;
 }
 
@@ -319,7 +332,12 @@ std::string RunCampaignJob(const CampaignDefinition& definition, long long job) 
     PipelineOptions options;
     options.threads = 1;  // one job per core: jobs scale, frames within a job need not
     options.progress = false;
-    options.methods = definition.methods;
+    options.methods.clear();
+    for (const std::string& m : definition.methods) {
+      if (m != "boost") options.methods.push_back(m);
+    }
+    options.boost = std::find(definition.methods.begin(), definition.methods.end(), "boost") !=
+                    definition.methods.end();
     run = RunPipeline(*scenario, options);
   } catch (const std::exception& e) {
     failure = e.what();
@@ -341,6 +359,7 @@ std::string RunCampaignJob(const CampaignDefinition& definition, long long job) 
           result = &run.results[i];
         }
       }
+      if (method == "boost" && run.boost_report) report = &*run.boost_report;
     }
     std::string row_failure = failure;
     if (row_failure.empty() && report == nullptr) row_failure = "no result for method " + method;
@@ -355,12 +374,12 @@ std::string RunCampaignJob(const CampaignDefinition& definition, long long job) 
       // scenario gives without a run (so failures can be checked against
       // the drag draw); it is the last but one.
       const size_t before = 4 + definition.vary.size() + 2;
-      for (size_t i = before; i + 2 < RunsColumns(definition).size(); ++i) f.push_back("");
+      for (size_t i = before; i + 2 + BoostColumns().size() < RunsColumns(definition).size(); ++i) f.push_back("");
       f.push_back(scenario ? Num(sim::DispersedCdScale(scenario->sim)) : std::string());
       f.push_back("");
     } else {
       const estimate::Report& r = *report;
-      estimate_time_s = result->run_time_s;
+      estimate_time_s = r.estimate_time_s;
       f.push_back("1");
       f.push_back("");
       f.push_back(Num(r.impact_error_km));
@@ -374,13 +393,26 @@ std::string RunCampaignJob(const CampaignDefinition& definition, long long job) 
       for (int i = 0; i < 3; ++i) f.push_back(Num(r.position_error_m[i]));
       for (int i = 0; i < 3; ++i) f.push_back(Num(r.velocity_error_mps[i]));
       f.push_back(Num(r.rms_residual_px));
-      f.push_back(Num(CentroidRms(*scenario, run, *result)));
+      f.push_back(result != nullptr ? Num(CentroidRms(*scenario, run, *result)) : std::string());
       f.push_back(Num(r.burnout_error_s));
       f.push_back(std::to_string(r.num_observations));
       f.push_back(r.crlb_correlated_cep50_km > 0.0 ? Num(r.crlb_correlated_cep50_km) : std::string());
       f.push_back(r.crlb_position_sigma_m > 0.0 ? Num(r.crlb_position_sigma_m) : std::string());
       f.push_back(Num(r.truth_cd_scale));
       f.push_back(r.crlb_with_pose_cep50_km > 0.0 ? Num(r.crlb_with_pose_cep50_km) : std::string());
+    }
+    const estimate::Report* boost = failure.empty() && run.boost_report ? &*run.boost_report : nullptr;
+    if (boost != nullptr && boost->usable) {
+      f.push_back("1");
+      for (const double x : {boost->launch_point_error_m, boost->launch_time_error_s, boost->position_error_m.norm(),
+                             boost->velocity_error_mps.norm(), boost->burnout_error_s, boost->impact_error_km,
+                             boost->ellipse.cep50_m * 1e-3, boost->crlb_cep50_km, boost->nees}) {
+        f.push_back(Num(x));
+      }
+      f.push_back(boost->inside_90 ? "1" : "0");
+    } else {
+      f.push_back(boost != nullptr ? "0" : "");
+      for (size_t i = 1; i < BoostColumns().size(); ++i) f.push_back("");
     }
     f.push_back(Num(run_time_s, 6));
     f.push_back(Num(estimate_time_s, 6));

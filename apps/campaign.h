@@ -65,6 +65,9 @@ struct CampaignDefinition {
   long long runs = 0;
   std::uint64_t seed_base = 0;
   std::vector<VaryKey> vary;
+  // "boost" is the boost-phase fit (estimate/boost_run.h); the others are
+  // the ballistic methods of RunPipeline. MakeCampaignDefinition (the CLI)
+  // runs all three.
   std::vector<std::string> methods = {"subpixel", "paper"};
 
   long long NumCombinations() const;

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// irtrack estimate DATASET_DIR [--method subpixel|paper] [--window W]
+// irtrack estimate DATASET_DIR [--model ballistic|boost] [--method subpixel|paper] [--window W]
 // irtrack evaluate DATASET_DIR [--estimate FILE]
 #include <filesystem>
 #include <iostream>
@@ -10,6 +10,7 @@
 #include "apps/scenario_file.h"
 #include "core/error.h"
 #include "core/output_dir.h"
+#include "estimate/boost_run.h"
 #include "estimate/estimate_io.h"
 #include "estimate/evaluation/report.h"
 #include "sim/truth_io.h"
@@ -21,6 +22,7 @@ namespace fs = std::filesystem;
 void AddEstimateCommands(CLI::App& app) {
   struct EstimateArgs {
     std::string dataset;
+    std::string model = "ballistic";
     std::string method = "subpixel";
     std::string window;
     std::string scenario;
@@ -32,6 +34,10 @@ void AddEstimateCommands(CLI::App& app) {
       "estimate", "Fit the ballistic state to a dataset's tracks and predict the impact point with its ellipse");
   est->add_option("dataset", e->dataset, "dataset directory (cameras.yaml, scenario.yaml, <camera>/tracks.csv)")
       ->required();
+  est->add_option("--model", e->model,
+                  "ballistic (fit the state after burn-out, default) or boost (fit a generic powered flight to the "
+                  "plume: launch point, burn-out state, impact; writes estimate_boost.yaml)")
+      ->check(CLI::IsMember({"ballistic", "boost"}));
   est->add_option("--method", e->method, "subpixel (irtrack) or paper (integer pixels + polynomial smoothing)")
       ->check(CLI::IsMember({"subpixel", "paper"}));
   est->add_option("--window", e->window,
@@ -43,6 +49,18 @@ void AddEstimateCommands(CLI::App& app) {
     const fs::path dir(e->dataset);
     const DatasetInputs in = LoadDatasetInputs(dir, e->scenario, e->burnout_s);
     estimate::EstimationConfig config = in.scenario.estimate;
+    if (e->model == "boost") {
+      if (!e->window.empty()) throw ConfigError("--window applies to --model ballistic only");
+      const estimate::BoostRunResult boost =
+          estimate::RunBoostEstimation(in.tracks, in.cameras, in.burnout, config, in.scenario.sim);
+      const fs::path out = e->out.empty() ? dir / "estimate_boost.yaml" : fs::path(e->out);
+      WriteFileAtomically(out, estimate::BoostYaml(boost));
+      WriteFileAtomically(ObservationsPathFor(out), estimate::BoostObservationsCsv(boost));
+      std::cout << estimate::BoostSummaryText(boost);
+      std::cout << "wrote " << out.string() << "\n";
+      if (!boost.IsUsable()) throw RuntimeFailure("boost estimate failed: " + boost.Failure());
+      return;
+    }
     if (!e->window.empty()) config.window = estimate::WindowOptions::Parse(e->window, "--window");
     const estimate::EstimationResult result =
         estimate::RunEstimation(in.tracks, in.cameras, in.burnout, config, in.scenario.sim, e->method);

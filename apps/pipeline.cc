@@ -200,8 +200,12 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
   for (const std::string& method : options.methods) {
     run.results.push_back(estimate::RunEstimation(all_tracks, run.cameras, run.burnout, config, scenario.sim, method));
   }
+  if (options.boost) {
+    run.boost = estimate::RunBoostEstimation(all_tracks, run.cameras, run.burnout, config, scenario.sim);
+  }
   run.times.estimate_s = Seconds(t_est);
   const auto t_eval = Clock::now();
+  if (run.boost) run.boost_report = estimate::MakeBoostReport(run.truth, *run.boost);
   // The bound of every method is that of the detections it was given.
   for (const estimate::EstimationResult& r : run.results) {
     const std::vector<estimate::Observation> crlb_observations =
@@ -232,9 +236,12 @@ std::string RunSummaryText(const ScenarioFile& scenario, const RunResult& run) {
                 t.simulate_s, t.render_detect_s, t.frames, 1e3 * t.render_cpu_s / std::max<long long>(1, t.frames),
                 1e3 * t.detect_cpu_s / std::max<long long>(1, t.frames), t.track_s, t.estimate_s, t.evaluate_s,
                 t.total_s);
+  if (run.boost) out << estimate::BoostSummaryText(*run.boost);
   out << line << "\n";
-  out << "Table III (errors at the epoch, detected burn-out + margin; ECEF):\n";
-  out << estimate::ReportTable(run.reports, /*with_paper_column=*/true);
+  out << "Table III (errors at the epoch, detected burn-out + margin; ECEF; boost: the burn-out state at its cut-off):\n";
+  std::vector<estimate::Report> reports = run.reports;
+  if (run.boost_report) reports.push_back(*run.boost_report);
+  out << estimate::ReportTable(reports, /*with_paper_column=*/true);
   return out.str();
 }
 
@@ -262,7 +269,13 @@ void WriteRun(const fs::path& dir, const ScenarioFile& scenario, const RunResult
     const fs::path estimate_path = dir / ("estimate" + suffix + ".yaml");
     WriteFileAtomically(estimate_path, estimate::EstimateYaml(run.results[i]));
     WriteFileAtomically(ObservationsPathFor(estimate_path), estimate::ObservationsCsv(run.results[i]));
-    WriteFileAtomically(dir / ("report" + suffix + ".yaml"), estimate::ReportYaml(run.reports[i]));
+    const bool with_boost = suffix.empty() && run.boost_report.has_value();
+    WriteFileAtomically(dir / ("report" + suffix + ".yaml"),
+                        estimate::ReportYaml(run.reports[i], with_boost ? &*run.boost_report : nullptr));
+  }
+  if (run.boost) {
+    WriteFileAtomically(dir / "estimate_boost.yaml", estimate::BoostYaml(*run.boost));
+    WriteFileAtomically(ObservationsPathFor(dir / "estimate_boost.yaml"), estimate::BoostObservationsCsv(*run.boost));
   }
   WriteFileAtomically(dir / "run_summary.txt", summary_text);
 }

@@ -11,12 +11,14 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "apps/scenario_file.h"
 #include "core/detection.h"
 #include "detect/burnout.h"
+#include "estimate/boost_run.h"
 #include "estimate/estimation_run.h"
 #include "estimate/evaluation/report.h"
 #include "sim/flight.h"
@@ -28,6 +30,8 @@ struct PipelineOptions {
   bool progress = false;                  // progress bar on stderr
   std::string window;                     // overrides the scenario's estimate.window when set
   std::vector<std::string> methods = {"subpixel", "paper"};
+  // The boost-phase fit (estimate/boost_run.h) beside the ballistic ones.
+  bool boost = true;
   // Frames of every `save_every`-th frame written under out_dir when set.
   std::filesystem::path save_frames_dir;
   long long save_every = 1;
@@ -61,6 +65,9 @@ struct RunResult {
   estimate::BurnoutEstimate burnout;               // combined over cameras
   std::vector<estimate::EstimationResult> results;  // one per method
   std::vector<estimate::Report> reports;
+  // The boost fit and its report (when PipelineOptions::boost).
+  std::optional<estimate::BoostRunResult> boost;
+  std::optional<estimate::Report> boost_report;
   StageTimes times;
 };
 
@@ -68,8 +75,9 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
 
 // Writes a finished run as a dataset-like directory: the simulate files,
 // each camera's detections.csv, tracks.csv and burnout.yaml, estimate.yaml
-// (subpixel) and estimate_paper.yaml, report.yaml and report_paper.yaml,
-// and run_summary.txt (the printed table).
+// (subpixel) and estimate_paper.yaml, estimate_boost.yaml (with
+// estimate_boost_observations.csv), report.yaml (with its boost: section)
+// and report_paper.yaml, and run_summary.txt (the printed table).
 void WriteRun(const std::filesystem::path& dir, const ScenarioFile& scenario, const RunResult& run,
               const std::string& summary_text);
 

@@ -61,8 +61,14 @@ void AddRunCommand(CLI::App& app) {
       staging->Commit();
       std::cout << "wrote " << args->out << "\n";
     }
+    // A dark body leaves the ballistic fit nothing to fit: the run stands
+    // on the boost fit then; it fails only when no impact estimate is usable.
+    const bool boost_usable = run.boost && run.boost->IsUsable();
     for (const estimate::EstimationResult& r : run.results) {
-      if (r.method == "subpixel" && !r.IsUsable()) throw RuntimeFailure("estimate failed: " + r.Failure());
+      if (r.method == "subpixel" && !r.IsUsable() && !boost_usable) {
+        throw RuntimeFailure("estimate failed: " + r.Failure() +
+                             (run.boost ? "; boost fit: " + run.boost->Failure() : std::string()));
+      }
     }
   });
 }

@@ -288,7 +288,7 @@ std::vector<Observation> ReadObservationsCsv(const fs::path& path,
   return out;
 }
 
-std::string ReportYaml(const Report& r) {
+std::string ReportYaml(const Report& r, const Report* boost) {
   YAML::Emitter out;
   out.SetDoublePrecision(10);
   out << YAML::BeginMap;
@@ -341,6 +341,43 @@ std::string ReportYaml(const Report& r) {
   }
   out << YAML::EndMap;
   out << YAML::Key << "estimate_time_s" << YAML::Value << r.estimate_time_s;
+  if (boost != nullptr) {
+    const Report& b = *boost;
+    out << YAML::Key << "boost" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "usable" << YAML::Value << b.usable;
+    if (!b.usable) out << YAML::Key << "failure" << YAML::Value << b.failure;
+    out << YAML::Key << "num_observations" << YAML::Value << b.num_observations;
+    if (b.usable) {
+      out << YAML::Key << "rms_residual_px" << YAML::Value << b.rms_residual_px;
+      out << YAML::Key << "rms_normalized" << YAML::Value << b.rms_normalized;
+      out << YAML::Key << "launch_point_error_m" << YAML::Value << b.launch_point_error_m;
+      out << YAML::Key << "launch_time_error_s" << YAML::Value << b.launch_time_error_s;
+      out << YAML::Key << "launch_mahalanobis2" << YAML::Value << b.launch_mahalanobis2;
+      out << YAML::Key << "launch_cep50_m" << YAML::Value << b.launch_cep50_m;
+      out << YAML::Key << "burnout_time_error_s" << YAML::Value << b.burnout_error_s;
+      out << YAML::Key << "burnout_position_error_m" << YAML::Value << b.position_error_m.norm();
+      out << YAML::Key << "burnout_velocity_error_mps" << YAML::Value << b.velocity_error_mps.norm();
+      out << YAML::Key << "impact_error_km" << YAML::Value << b.impact_error_km;
+      out << YAML::Key << "impact_time_error_s" << YAML::Value << b.impact_time_error_s;
+      out << YAML::Key << "cep50_km" << YAML::Value << b.ellipse.cep50_m / 1e3;
+      out << YAML::Key << "cep90_km" << YAML::Value << b.ellipse.cep90_m / 1e3;
+      out << YAML::Key << "crlb_cep50_km" << YAML::Value << b.crlb_cep50_km;
+      if (b.crlb_cep50_km > 0.0) {
+        out << YAML::Key << "impact_error_over_crlb_cep50" << YAML::Value << b.impact_error_km / b.crlb_cep50_km;
+      }
+      // 6-dof NEES of the burn-out state, with the reported covariance and
+      // with the bound (the unscaled white covariance).
+      out << YAML::Key << "nees" << YAML::Value << b.nees;
+      out << YAML::Key << "nees_crlb" << YAML::Value << b.nees_white;
+      out << YAML::Key << "impact_mahalanobis2" << YAML::Value << b.impact_mahalanobis2;
+      out << YAML::Key << "truth_in_90_ellipse" << YAML::Value << b.inside_90;
+      out << YAML::Key << "predicted_impact" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+          << "lat_deg" << YAML::Value << b.predicted_lat_deg << YAML::Key << "lon_deg" << YAML::Value
+          << b.predicted_lon_deg << YAML::EndMap;
+    }
+    out << YAML::Key << "estimate_time_s" << YAML::Value << b.estimate_time_s;
+    out << YAML::EndMap;
+  }
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

@@ -5,7 +5,8 @@
 //                              iterations, converged, impact {time_s, lat_deg, lon_deg,
 //                              ellipse {a_km, b_km, azimuth_deg}, cep50_km, cep90_km}, ...
 //   estimate_observations.csv  (write/read) the observations as fitted, with residuals
-//   report.yaml                (write) the evaluation against the truth
+//   report.yaml                (write) the evaluation against the truth (with a
+//                              boost: section for the boost fit when it ran)
 #pragma once
 
 #include <filesystem>
@@ -49,6 +50,7 @@ StoredEstimate ReadEstimateYaml(const std::filesystem::path& path);
 std::vector<Observation> ReadObservationsCsv(const std::filesystem::path& path,
                                              const std::vector<sim::SatelliteCamera>& cameras);
 
-std::string ReportYaml(const Report& report);
+// `boost`, when set, adds the boost fit's figures as a `boost:` section.
+std::string ReportYaml(const Report& report, const Report* boost = nullptr);
 
 }  // namespace irtrack::estimate

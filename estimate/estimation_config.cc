@@ -37,6 +37,19 @@ EstimationConfig ParseEstimationConfig(const ConfigReader& root) {
   c.solver.error_model_options.normal_point_s = r->NumberOr("error_model_normal_point_s", ErrorModelOptions{}.normal_point_s, 0.0, 600.0);
   if (r->Has("light_time")) c.light_time = r->Bool("light_time");
   if (r->Has("aberration")) c.aberration = r->Bool("aberration");
+  if (const auto b = r->OptionalMap("boost")) {
+    c.boost.tail_s = b->NumberOr("tail_s", c.boost.tail_s, 0.0, 60.0);
+    c.boost.model.kick_duration_s = b->NumberOr("kick_duration_s", c.boost.model.kick_duration_s, 0.5, 120.0);
+    c.boost.model.max_step_s = b->NumberOr("max_step_s", c.boost.model.max_step_s, 0.01, 5.0);
+    c.boost.model.gravity = sim::Wgs84Zonals(static_cast<int>(b->IntegerOr("gravity_degree", 4, 2, 8)));
+    c.boost.robust_loss_sigma = b->NumberOr("robust_loss_sigma", c.boost.robust_loss_sigma, 0.0, 100.0);
+    c.boost.priors.sigma[kPlumeOffsetSlope] = b->NumberOr(
+        "plume_offset_slope_sigma_m_per_km", c.boost.priors.sigma[kPlumeOffsetSlope], 0.0, 1000.0);
+    c.boost.scale_covariance_by_residuals =
+        b->BoolOr("scale_covariance_by_residuals", c.boost.scale_covariance_by_residuals);
+    b->RejectUnknownKeys();
+  }
+  c.boost.drag_log_sigma = c.solver.drag_log_sigma;
   r->RejectUnknownKeys();
   return c;
 }

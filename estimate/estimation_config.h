@@ -21,6 +21,15 @@
 //                                     #   shorter when a camera would have fewer than 50
 //     light_time: true                # model switches (default: as the scenario's
 //     aberration: true                #   line_of_sight section, i.e. the truth's)
+//     boost:                          # the boost-phase fit (estimate/boost_estimator.h), optional
+//       tail_s: 3.0                   # [s] plume observations after the drop of its flux
+//       kick_duration_s: 10.0         # [s] the generic pitch-over's duration (fixed)
+//       max_step_s: 0.5               # [s] RK4 step of the powered-flight model
+//       gravity_degree: 4             # zonal degree of its gravity (2..8)
+//       robust_loss_sigma: 3.0        # Huber threshold [sigma], 0 = none
+//       scale_covariance_by_residuals: true  # covariance x max(1, reduced chi2)
+//       plume_offset_slope_sigma_m_per_km: 2 # prior 1-sigma of the plume centroid
+//                                     #   offset's growth with height (0: held at 0)
 //
 // "vehicle" uses the vehicle the truth flew (dry mass, reference area and
 // C_D table, with this seed's vehicle.cd_dispersion_log_sigma draw): the
@@ -32,6 +41,7 @@
 #include <string>
 
 #include "core/config_reader.h"
+#include "estimate/boost_estimator.h"
 #include "estimate/observation.h"
 #include "estimate/trajectory_estimator.h"
 #include "sim/ballistic_propagator.h"
@@ -56,6 +66,9 @@ struct EstimationConfig {
     return o;
   }();
   PaperMethodOptions paper;
+  // The boost fit (its drag_log_sigma is the solver's: the same terminal
+  // drag prior as the ballistic fit).
+  BoostOptions boost;
 };
 
 // Parses `estimate:` (optional as a whole: defaults above, drag none).

@@ -21,14 +21,13 @@
 
 namespace irtrack::estimate {
 
-// Returns false if the target is behind the camera (no silent zeros).
+// The pixel of a point with ECEF position r, velocity v and acceleration a
+// at the reception time (the light-time step from them, as above). Returns
+// false if the point is behind the camera (no silent zeros).
 template <typename T>
-bool PredictPixel(const sim::SatelliteCamera& camera, double receive_time_s,
-                  const sim::Vector6<T>& state_ecef, const sim::BallisticModel& model,
-                  const sim::LosOptions& los_options, T* pixel, const T& drag_factor = T(1.0)) {
-  const sim::Vector3<T> r = state_ecef.template head<3>();
-  const sim::Vector3<T> v = state_ecef.template tail<3>();
-  const sim::Vector3<T> a = sim::BallisticDerivative(model, state_ecef, drag_factor).template tail<3>();
+bool PredictPixelFromKinematics(const sim::SatelliteCamera& camera, double receive_time_s,
+                                const sim::Vector3<T>& r, const sim::Vector3<T>& v, const sim::Vector3<T>& a,
+                                const sim::LosOptions& los_options, T* pixel) {
   const T t_r(receive_time_s);
   auto position_at = [&](const T& t) -> sim::Vector3<T> {
     const T dt = t - t_r;
@@ -40,6 +39,17 @@ bool PredictPixel(const sim::SatelliteCamera& camera, double receive_time_s,
   const T params[4] = {T(camera.intrinsics[0]), T(camera.intrinsics[1]), T(camera.intrinsics[2]),
                        T(camera.intrinsics[3])};
   return sim::PinholeModel::PixelFromCam(params, d_cam.data(), pixel);
+}
+
+// Returns false if the target is behind the camera (no silent zeros).
+template <typename T>
+bool PredictPixel(const sim::SatelliteCamera& camera, double receive_time_s,
+                  const sim::Vector6<T>& state_ecef, const sim::BallisticModel& model,
+                  const sim::LosOptions& los_options, T* pixel, const T& drag_factor = T(1.0)) {
+  const sim::Vector3<T> r = state_ecef.template head<3>();
+  const sim::Vector3<T> v = state_ecef.template tail<3>();
+  const sim::Vector3<T> a = sim::BallisticDerivative(model, state_ecef, drag_factor).template tail<3>();
+  return PredictPixelFromKinematics(camera, receive_time_s, r, v, a, los_options, pixel);
 }
 
 }  // namespace irtrack::estimate

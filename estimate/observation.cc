@@ -144,6 +144,7 @@ std::vector<Observation> SelectObservations(const std::vector<Track>& tracks,
       o.t_s = d.t_s;
       o.pixel = d.pixel;
       o.covariance = d.pixel_covariance;
+      o.flux_e = d.flux_e;
       out.push_back(o);
     }
   }

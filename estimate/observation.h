@@ -22,6 +22,7 @@ struct Observation {
   // (AssignMotionAxes; 0: the u axis): ResidualWhitening turns the whitened
   // residual so its first component is along the motion, the second across.
   double motion_angle_rad = 0.0;
+  double flux_e = 0.0;  // [e-] the detection's flux (0: unknown)
 };
 
 // Lower-triangular W = L^-1 (covariance = L L^T): W^T W = covariance^-1.

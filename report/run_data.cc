@@ -158,6 +158,36 @@ std::vector<DetectedPoint> ReadDetectedPointsCsv(const fs::path& path) {
   return out;
 }
 
+StoredBoost ReadBoostYaml(const fs::path& path) {
+  const ConfigReader r = ConfigReader::FromFile(path.string());
+  StoredBoost b;
+  b.usable = r.Bool("usable");
+  if (!b.usable) {
+    b.failure = r.StringOr("failure", "not usable");
+    return b;
+  }
+  const ConfigReader launch = r.Map("launch");
+  b.launch_lat_deg = launch.Number("latitude_deg", -90.0, 90.0);
+  b.launch_lon_deg = launch.Number("longitude_deg", -360.0, 360.0);
+  b.launch_time_s = launch.Number("time_s", -1e7, 1e7);
+  const ConfigReader le = launch.Map("ellipse");
+  b.launch_a_km = le.Number("semi_major_km", 0.0, 1e5);
+  b.launch_b_km = le.Number("semi_minor_km", 0.0, 1e5);
+  b.launch_azimuth_deg = le.Number("orientation_deg", -360.0, 360.0);
+  if (r.Has("impact")) {
+    const ConfigReader impact = r.Map("impact");
+    b.has_impact = true;
+    b.impact_lat_deg = impact.Number("latitude_deg", -90.0, 90.0);
+    b.impact_lon_deg = impact.Number("longitude_deg", -360.0, 360.0);
+    const ConfigReader ie = impact.Map("ellipse");
+    b.impact_a_km = ie.Number("semi_major_km", 0.0, 1e5);
+    b.impact_b_km = ie.Number("semi_minor_km", 0.0, 1e5);
+    b.impact_azimuth_deg = ie.Number("orientation_deg", -360.0, 360.0);
+    b.impact_cep50_km = ie.Number("cep50_km", 0.0, 1e5);
+  }
+  return b;
+}
+
 bool LooksLikeRunDir(const fs::path& dir) {
   return fs::is_regular_file(dir / "truth" / "trajectory.csv") &&
          (fs::is_regular_file(dir / "estimate.yaml") || fs::is_regular_file(dir / "estimate_paper.yaml"));
@@ -213,6 +243,7 @@ RunData ReadRunDir(const fs::path& dir) {
   }
   const fs::path summary = dir / "run_summary.txt";
   if (fs::is_regular_file(summary)) run.summary_text = ReadFile(summary);
+  if (fs::is_regular_file(dir / "estimate_boost.yaml")) run.boost = ReadBoostYaml(dir / "estimate_boost.yaml");
   return run;
 }
 

@@ -11,6 +11,7 @@
 //   estimate.yaml (subpixel), estimate_paper.yaml at least one (estimate/estimate_io.h)
 //   report.yaml, report_paper.yaml                optional, beside their estimate
 //   run_summary.txt                               optional (the printed Table III)
+//   estimate_boost.yaml                           optional (estimate/boost_run.h)
 //
 // Derived: the estimate's state propagated from its epoch with the
 // estimator's own dynamics (estimate::MakeDynamics of the run's scenario,
@@ -96,6 +97,20 @@ struct StoredReport {
   double true_lat_deg = 0.0, true_lon_deg = 0.0;
 };
 
+// What the page draws of estimate_boost.yaml (the boost fit).
+struct StoredBoost {
+  bool usable = false;
+  std::string failure;
+  double launch_lat_deg = 0.0, launch_lon_deg = 0.0, launch_time_s = 0.0;
+  double launch_a_km = 0.0, launch_b_km = 0.0, launch_azimuth_deg = 0.0;  // 1-sigma
+  bool has_impact = false;
+  double impact_lat_deg = 0.0, impact_lon_deg = 0.0;
+  double impact_a_km = 0.0, impact_b_km = 0.0, impact_azimuth_deg = 0.0;  // 1-sigma
+  double impact_cep50_km = 0.0;
+};
+// estimate_boost.yaml; throws naming the file and key on a bad value.
+StoredBoost ReadBoostYaml(const std::filesystem::path& path);
+
 struct MethodData {
   std::string method;  // subpixel | paper
   std::filesystem::path estimate_path;
@@ -114,6 +129,7 @@ struct RunData {
   std::vector<CameraData> camera_data;  // in cameras.yaml order
   std::vector<MethodData> methods;      // subpixel first, then paper, where present
   std::string summary_text;             // run_summary.txt; empty when absent
+  std::optional<StoredBoost> boost;     // estimate_boost.yaml, when present
 };
 
 // True if `dir` holds the files that make a run directory (truth/trajectory.csv

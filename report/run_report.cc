@@ -390,6 +390,94 @@ void ImpactFigure(const RunData& run, const std::vector<MethodTrack>& tracks, co
                   std::move(p)});
 }
 
+// The boost fit on a map of the region (latitude/longitude grid: the true
+// ground track, the true and estimated launch and impact points, the 90 %
+// impact ellipse), and the launch point up close (east/north of the true
+// pad, with the 50 % and 90 % launch ellipses).
+void BoostFigures(const RunData& run, const ReportOptions& o, std::vector<ReportFigure>* out) {
+  if (!run.boost || !run.boost->usable) return;
+  const StoredBoost& b = *run.boost;
+  const double k90 = std::sqrt(estimate::ChiSquareQuantile(2.0, 0.9));
+  const double k50 = std::sqrt(estimate::ChiSquareQuantile(2.0, 0.5));
+  // East/north [km] to degrees about a point (local tangent plane).
+  auto to_degrees = [](double lat_deg, const std::vector<double>& e_km, const std::vector<double>& n_km,
+                       double lat0_deg, double lon0_deg, std::vector<double>* lon, std::vector<double>* lat) {
+    const double m_per_deg = 111.32;  // [km/deg] of latitude (mean; the ellipse is small)
+    lon->clear();
+    lat->clear();
+    for (size_t i = 0; i < e_km.size(); ++i) {
+      lat->push_back(lat0_deg + n_km[i] / m_per_deg);
+      lon->push_back(lon0_deg + e_km[i] / (m_per_deg * std::cos(lat_deg * std::numbers::pi / 180.0)));
+    }
+  };
+  {
+    Plot p = BasePlot(o, "Boost fit: launch and impact", "longitude [deg]", "latitude [deg]");
+    p.legend = LegendPosition::kOutsideRight;
+    p.width_px = o.plot_width_px * 6 / 5;
+    std::vector<double> lon, lat;
+    for (const TruthSample& s : run.truth) {
+      lon.push_back(s.lon_deg);
+      lat.push_back(s.lat_deg);
+    }
+    p.series.push_back(Line("true ground track", lon, lat, Color::kBlack, Mark::kLine, 2.0));
+    Series pad = Line("true launch", {run.events.launch.lon_deg}, {run.events.launch.lat_deg}, Color::kRed,
+                      Mark::kCrosses);
+    pad.symbol_scale = 1.5;
+    p.series.push_back(pad);
+    Series impact = Line("true impact", {run.events.impact.lon_deg}, {run.events.impact.lat_deg}, Color::kRed,
+                         Mark::kCrosses);
+    impact.symbol_scale = 1.5;
+    p.series.push_back(impact);
+    Series launch = Line("boost: launch point", {b.launch_lon_deg}, {b.launch_lat_deg}, Color::kGreen,
+                         Mark::kCircles);
+    p.series.push_back(launch);
+    std::string caption = "The boost fit (estimate_boost.yaml) on a latitude/longitude grid: launch point " +
+                          Fmt(b.launch_lat_deg, 8) + ", " + Fmt(b.launch_lon_deg, 8) + " deg at t = " +
+                          Fmt(b.launch_time_s, 5) + " s";
+    if (b.has_impact) {
+      std::vector<double> e, n;
+      EllipsePoints(0.0, 0.0, k90 * b.impact_a_km, k90 * b.impact_b_km, b.impact_azimuth_deg, 120, &e, &n);
+      to_degrees(b.impact_lat_deg, e, n, b.impact_lat_deg, b.impact_lon_deg, &lon, &lat);
+      p.series.push_back(Line("boost: 90 % impact ellipse", lon, lat, Color::kGreen, Mark::kLine, 2.0));
+      p.series.push_back(Line("boost: predicted impact", {b.impact_lon_deg}, {b.impact_lat_deg}, Color::kGreen,
+                              Mark::kCircles));
+      caption += "; impact " + Fmt(b.impact_lat_deg, 8) + ", " + Fmt(b.impact_lon_deg, 8) + " deg, CEP50 " +
+                 Fmt(b.impact_cep50_km, 4) + " km";
+    }
+    caption += ". The true points come from truth/events.yaml.";
+    out->push_back({"Boost phase", "map of the true ground track with the boost fit's launch and impact points",
+                    caption, std::move(p)});
+  }
+  {
+    const sim::Geodetic origin =
+        sim::GeodeticFromDegrees(run.events.launch.lat_deg, run.events.launch.lon_deg, 0.0);
+    const Eigen::Vector2d at =
+        estimate::EastNorthOffset(origin, sim::EcefFromGeodetic(sim::GeodeticFromDegrees(b.launch_lat_deg,
+                                                                                          b.launch_lon_deg, 0.0)));
+    const double half_m = std::max({1.3 * (at.norm() + 1e3 * k90 * b.launch_a_km), 100.0});
+    Plot p = BasePlot(o, "Boost fit: launch point", "east of the true pad [m]", "north of the true pad [m]");
+    p.equal_aspect = true;
+    p.legend = LegendPosition::kOutsideRight;
+    p.x_range = Range{-half_m, half_m};
+    p.y_range = Range{-half_m, half_m};
+    std::vector<double> e, n;
+    EllipsePoints(at.x(), at.y(), 1e3 * k50 * b.launch_a_km, 1e3 * k50 * b.launch_b_km, b.launch_azimuth_deg, 120, &e,
+                  &n);
+    p.series.push_back(Line("50 % ellipse", e, n, Color::kGreen, Mark::kDashed, 1.5));
+    EllipsePoints(at.x(), at.y(), 1e3 * k90 * b.launch_a_km, 1e3 * k90 * b.launch_b_km, b.launch_azimuth_deg, 120, &e,
+                  &n);
+    p.series.push_back(Line("90 % ellipse", e, n, Color::kGreen, Mark::kLine, 2.0));
+    p.series.push_back(Line("estimated pad", {at.x()}, {at.y()}, Color::kGreen, Mark::kCircles));
+    Series truth = Line("true pad", {0.0}, {0.0}, Color::kRed, Mark::kCrosses);
+    truth.symbol_scale = 1.5;
+    p.series.push_back(truth);
+    out->push_back({"Boost phase", "the estimated launch point and its ellipses about the true pad",
+                    "The launch point of the boost fit, " + Fmt(at.norm(), 4) + " m from the true pad, with its 50 % "
+                    "and 90 % ellipses (estimate_boost.yaml's launch ellipse scaled by sqrt(chi2_2(p))).",
+                    std::move(p)});
+  }
+}
+
 Table EstimateTable(const RunData& run) {
   Table t;
   t.caption = "The estimates (estimate.yaml, estimate_paper.yaml)";
@@ -450,6 +538,7 @@ std::vector<ReportFigure> RunFigures(const RunData& run, const ReportOptions& op
   CameraFigures(run, options, &figures);
   ErrorFigures(tracks, options, &figures);
   ImpactFigure(run, tracks, options, &figures);
+  BoostFigures(run, options, &figures);
   return figures;
 }
 

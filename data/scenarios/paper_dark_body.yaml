@@ -1,11 +1,14 @@
 # The reference scenario (data/scenarios/paper.yaml) with the body DARK after
 # burn-out: the alternative to the paper's assumption that a GEO staring
-# camera sees the cold body in midcourse. Everything else is identical
-# (same seed, flight, cameras, optics and detector), so the two datasets
-# differ only in the target signature. The target is seen during boost
-# (plume), fades with the plume tail-off after cut-off, is invisible in
-# midcourse, and reappears late in the terminal phase when reentry heating
-# (rho v^3) makes it bright again.
+# camera sees the cold body in midcourse. The cameras, optics, detector and
+# atmosphere are paper.yaml's; the vehicle is dispersed per seed (thrust,
+# burn time, kick angle, azimuth and pad: the Monte Carlo keys below), so a
+# campaign flies a vehicle the boost fit has never seen each time. The
+# target is seen during boost (plume) once it burns through the absorbing
+# air, fades with the plume tail-off after cut-off, is invisible in
+# midcourse (unless a low burn-out leaves it heated by the air), and
+# reappears late in the terminal phase when reentry heating (rho v^3) makes
+# it bright again. The boost fit (docs/boost.md) is the estimate for it.
 # The reference scenario: Table II of the paper (seed/000_d2b14cb1e75f6d53)
 # for the satellites and cameras; the paper gives no vehicle or launch site,
 # so these are an illustrative single-stage vehicle (not a real system) and a

@@ -3,12 +3,23 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
 #include "core/units.h"
 
 namespace irtrack::estimate {
+
+namespace {
+
+std::string Cell(double value, int decimals) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, value);
+  return buffer;
+}
+
+}  // namespace
 
 Report MakeReport(const sim::TruthTrajectory& truth, const EstimationResult& result,
                   const std::vector<Observation>& crlb_observations) {
@@ -91,15 +102,61 @@ Report MakeReport(const sim::TruthTrajectory& truth, const EstimationResult& res
   return r;
 }
 
-namespace {
-
-std::string Cell(double value, int decimals) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, value);
-  return buffer;
+Report MakeBoostReport(const sim::TruthTrajectory& truth, const BoostRunResult& result) {
+  const BoostEstimate& e = result.estimate;
+  Report r;
+  r.method = "boost";
+  r.window = "boost";
+  r.usable = result.IsUsable();
+  r.failure = result.Failure();
+  r.has_launch = true;
+  r.epoch_s = e.burnout_time_s;
+  r.num_observations = e.summary.num_observations;
+  r.rms_residual_px = e.summary.rms_residual_px;
+  r.rms_normalized = e.summary.rms_normalized;
+  r.estimate_time_s = result.run_time_s;
+  r.truth_cd_scale = truth.cd_scale();
+  r.error_model = "white, x " + Cell(e.summary.covariance_scale, 2) + " (reduced chi2)";
+  const sim::FlightEvent& impact = truth.Event("impact");
+  const sim::Geodetic true_impact = sim::GeodeticFromEcef(impact.state.position_ecef);
+  r.true_lat_deg = RadToDeg(true_impact.latitude_rad);
+  r.true_lon_deg = RadToDeg(true_impact.longitude_rad);
+  if (!r.usable) return r;
+  // The fitted cut-off (target time) against the truth's.
+  r.burnout_error_s = e.burnout_time_s - truth.BurnoutTime();
+  const sim::TrajectoryState& bo = truth.Event("burnout").state;
+  sim::Vector6<double> x_true;
+  x_true << bo.position_ecef, bo.velocity_ecef;
+  const sim::Vector6<double> err = e.burnout_state - x_true;
+  r.position_error_m = err.head<3>();
+  r.velocity_error_mps = err.tail<3>();
+  const Eigen::Matrix<double, 6, 6> p6 = e.burnout_covariance.topLeftCorner<6, 6>();
+  r.nees = err.dot(p6.ldlt().solve(err));
+  const Eigen::Matrix<double, 6, 6> c6 = e.burnout_crlb.topLeftCorner<6, 6>();
+  r.nees_white = err.dot(c6.ldlt().solve(err));
+  r.crlb_position_sigma_m = std::sqrt(c6.topLeftCorner<3, 3>().trace());
+  r.crlb_velocity_sigma_mps = std::sqrt(c6.bottomRightCorner<3, 3>().trace());
+  const sim::FlightEvent& launch = truth.Event("launch");
+  const sim::Geodetic true_pad = sim::GeodeticFromEcef(launch.state.position_ecef);
+  r.launch_point_error_m = sim::GeodesicInverse(e.launch, true_pad).distance_m;
+  r.launch_time_error_s = e.launch_time_s - launch.state.t_s;
+  const Eigen::Vector2d pad_offset = EastNorthOffset(e.launch, launch.state.position_ecef);
+  r.launch_mahalanobis2 = pad_offset.dot(e.launch_covariance_en.ldlt().solve(pad_offset));
+  r.launch_cep50_m = e.launch_ellipse.cep50_m;
+  const ImpactPrediction& p = e.impact;
+  r.predicted_lat_deg = RadToDeg(p.geodetic.latitude_rad);
+  r.predicted_lon_deg = RadToDeg(p.geodetic.longitude_rad);
+  r.impact_error_km = sim::GeodesicInverse(p.geodetic, true_impact).distance_m / 1e3;
+  r.impact_time_error_s = p.t_s - impact.state.t_s;
+  const Eigen::Vector2d offset = EastNorthOffset(p.geodetic, impact.state.position_ecef);
+  r.impact_mahalanobis2 = offset.dot(p.covariance_en.ldlt().solve(offset));
+  r.inside_90 = r.impact_mahalanobis2 <= ChiSquareQuantile(2.0, 0.9);
+  r.ellipse = p.ellipse;
+  r.crlb_cep50_km = e.crlb_impact_ellipse.cep50_m / 1e3;
+  r.crlb_cep90_km = e.crlb_impact_ellipse.cep90_m / 1e3;
+  return r;
 }
 
-}  // namespace
 
 std::string ReportTable(const std::vector<Report>& reports, bool with_paper_column) {
   std::vector<std::string> header = {"quantity"};
@@ -140,6 +197,15 @@ std::string ReportTable(const std::vector<Report>& reports, bool with_paper_colu
   add("truth in 90% ellipse", [](const Report& r) { return std::string(r.inside_90 ? "yes" : "no"); }, "-");
   add("observations", [](const Report& r) { return std::to_string(r.num_observations); }, "-");
   add("burn-out error [s]", [](const Report& r) { return Cell(r.burnout_error_s, 3); }, "-");
+  const bool any_launch = std::any_of(reports.begin(), reports.end(), [](const Report& r) { return r.has_launch; });
+  if (any_launch) {
+    add("launch point error [m]", [](const Report& r) {
+      return r.has_launch ? Cell(r.launch_point_error_m, 0) : std::string("-"); }, "-");
+    add("launch time error [s]", [](const Report& r) {
+      return r.has_launch ? Cell(r.launch_time_error_s, 2) : std::string("-"); }, "-");
+    add("launch CEP50 [m]", [](const Report& r) {
+      return r.has_launch ? Cell(r.launch_cep50_m, 0) : std::string("-"); }, "-");
+  }
   add("estimate time [s]", [](const Report& r) { return Cell(r.estimate_time_s, 3); }, "-");
 
   std::vector<size_t> width(header.size(), 0);

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "estimate/boost_run.h"
 #include "estimate/estimation_run.h"
 #include "sim/flight.h"
 
@@ -58,12 +59,23 @@ struct Report {
   // The truth's C_D factor of this seed (vehicle.cd_dispersion_log_sigma;
   // 1 without a dispersion): TruthTrajectory::cd_scale.
   double truth_cd_scale = 1.0;
+  // The boost fit (method "boost") only: its epoch is the fitted burn-out,
+  // position/velocity errors are those of the burn-out state against the
+  // truth's at its own cut-off, and nees is that state's.
+  bool has_launch = false;
+  double launch_point_error_m = 0.0;     // pad, geodesic distance
+  double launch_time_error_s = 0.0;      // fitted - true lift-off
+  double launch_mahalanobis2 = 0.0;      // of the true pad in the launch ellipse
+  double launch_cep50_m = 0.0;
 };
 
 // `crlb_observations`: the observations whose Fisher information bounds the
 // problem (for the paper method, the subpixel observations of the same run).
 Report MakeReport(const sim::TruthTrajectory& truth, const EstimationResult& result,
                   const std::vector<Observation>& crlb_observations);
+
+// The boost fit against the truth (see Report's boost fields).
+Report MakeBoostReport(const sim::TruthTrajectory& truth, const BoostRunResult& result);
 
 // A Table III-like text table of one or more reports side by side,
 // optionally with the paper's published figures as the last column.

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <functional>
 #include <set>
@@ -148,8 +150,12 @@ std::string PartialLine(const CampaignDefinition& d, long long c, long long r, c
     f[f.size() - rest + 4] = inside ? "1" : "0";   // inside_90
     f[f.size() - rest + 5] = num(nees);            // nees
     f[f.size() - rest + 6] = num(10 * err_km);     // position_error_m
-    f[f.size() - 5] = num(5 * crlb);               // crlb_position_sigma_m
-    f[f.size() - 4] = "1";                         // truth_cd_scale
+    const std::vector<std::string> columns = PartialColumns(d);
+    auto at = [&](const char* name) {
+      return static_cast<size_t>(std::find(columns.begin(), columns.end(), name) - columns.begin());
+    };
+    f[at("crlb_position_sigma_m")] = num(5 * crlb);
+    f[at("truth_cd_scale")] = "1";
   }
   f[f.size() - 2] = "12.5";
   std::string line;

@@ -6,3 +6,4 @@ irtrack_add_test(NAME estimate/impact_test SRCS impact_test.cc DEPS irtrack_esti
 irtrack_add_test(NAME estimate/trajectory_estimator_test SRCS trajectory_estimator_test.cc
   DEPS irtrack_estimate irtrack_apps)
 irtrack_add_test(NAME estimate/consider_test SRCS consider_test.cc DEPS irtrack_estimate irtrack_apps)
+irtrack_add_test(NAME estimate/boost_estimator_test SRCS boost_estimator_test.cc DEPS irtrack_estimate irtrack_apps)

@@ -1,0 +1,868 @@
+// SPDX-License-Identifier: MIT
+#include "estimate/boost_estimator.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numeric>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/units.h"
+#include "estimate/measurement_model.h"
+
+namespace irtrack::estimate {
+
+using BoostJet = ceres::Jet<double, kNumBoostParams>;
+
+const std::array<std::string, kNumBoostParams>& BoostParamNames() {
+  static const std::array<std::string, kNumBoostParams> names = {
+      "launch_north_m",     "launch_east_m",        "launch_time_s",  "azimuth_rad",
+      "vertical_rise_s",    "kick_angle_rad",       "depletion_time_s", "exhaust_velocity_mps",
+      "burnout_time_s",     "plume_offset_m",       "plume_offset_slope_m_per_km", "log_beta0",
+      "sea_level_loss"};
+  return names;
+}
+
+BoostVector BoostParameterization::DefaultScale() {
+  // Steps of O(1) move the plume by a fraction of a pixel (~1 km at GEO).
+  BoostVector s;
+  s << 1000.0, 1000.0, 1.0, 0.01, 1.0, 0.01, 1.0, 10.0, 0.01, 100.0, 1.0, 0.1, 0.01;
+  return s;
+}
+
+BoostPriors BoostPriors::Generic() {
+  // Single-stage ballistic missiles of 300-3000 km range (solid or liquid):
+  // vertical rise 4-15 s; kick angles 20-60 deg; lift-off thrust-to-weight
+  // 1.5-3; vacuum Isp 220-300 s (ve 2.2-2.9 km/s); lift-off m0 / (C_D S)
+  // ~1e4-1e5 kg/m^2; back-pressure loss 0-15 % of vacuum thrust at sea
+  // level; a plume centroid ~0-3 km behind the body. Pad, lift-off time and
+  // azimuth carry no prior: the data place them.
+  BoostPriors p;
+  p.mean.setZero();
+  p.sigma.setZero();
+  p.mean[kVerticalRise] = 8.0;
+  p.sigma[kVerticalRise] = 4.0;
+  p.mean[kKickAngle] = DegToRad(40.0);
+  p.sigma[kKickAngle] = DegToRad(15.0);
+  p.initial_accel_mean_mps2 = 2.2 * 9.80665;
+  p.initial_accel_sigma_mps2 = 0.7 * 9.80665;
+  p.mean[kExhaustVelocity] = 2500.0;
+  p.sigma[kExhaustVelocity] = 400.0;
+  p.mean[kPlumeOffset] = 1000.0;
+  p.sigma[kPlumeOffset] = 2000.0;
+  // The slope is nearly degenerate with the lift-off time and the velocity
+  // (a centroid further behind is the body earlier): its prior sets how
+  // much plume growth the ellipse allows. 2 m/km: the centroid moves by at
+  // most ~400 m over a 100 km climb (2 sigma). With 20 m/km the impact
+  // CEP50 on paper.yaml at 0.05 px is 19 km; fixed at 0, 2.2 km.
+  p.mean[kPlumeOffsetSlope] = 0.0;
+  p.sigma[kPlumeOffsetSlope] = 2.0;
+  p.mean[kLogBeta0] = std::log(4e4);
+  p.sigma[kLogBeta0] = 1.0;
+  p.mean[kSeaLevelLoss] = 0.08;
+  p.sigma[kSeaLevelLoss] = 0.05;
+  return p;
+}
+
+void BoostOptions::Validate() const {
+  auto check = [](bool ok, const std::string& what) {
+    if (!ok) throw ConfigError("boost estimator: " + what);
+  };
+  check(std::isfinite(tail_s) && tail_s >= 0.0 && tail_s <= 60.0, "tail_s must be in [0, 60] s");
+  check(std::isfinite(body_flux_begin_s) && std::isfinite(body_flux_end_s) && body_flux_begin_s >= 0.0 &&
+            body_flux_end_s > body_flux_begin_s,
+        "body flux window must be 0 <= begin < end");
+  check(std::isfinite(min_burnout_sigma_s) && min_burnout_sigma_s > 0.0, "min_burnout_sigma_s must be > 0");
+  check(std::isfinite(model.kick_duration_s) && model.kick_duration_s > 0.0, "kick_duration_s must be > 0");
+  check(std::isfinite(model.max_step_s) && model.max_step_s > 0.0 && model.max_step_s <= 5.0,
+        "max_step_s must be in (0, 5] s");
+  check(max_iterations > 0, "max_iterations must be > 0");
+  check(min_observations_per_camera >= 3, "min_observations_per_camera must be >= 3");
+  check(std::isfinite(drag_log_sigma) && drag_log_sigma >= 0.0, "drag_log_sigma must be >= 0");
+  for (int i = 0; i < kNumBoostParams; ++i) {
+    check(std::isfinite(priors.mean[i]) && std::isfinite(priors.sigma[i]) && priors.sigma[i] >= 0.0,
+          "prior of " + BoostParamNames()[static_cast<size_t>(i)] + " must be finite with sigma >= 0");
+  }
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Plume-centroid kinematics at `times` (ascending) for scaled parameters p.
+template <typename T>
+bool PlumeKinematics(const BoostModelConfig& model, const BoostParameterization& parameterization, const T* p,
+                     const std::vector<double>& times, const std::vector<double>& shares,
+                     std::vector<BodyKinematics<T>>* out, sim::Vector6<T>* burnout_state = nullptr) {
+  const std::array<T, kNumBoostParams> phi = parameterization.Physical(p);
+  const BoostFlight<T> flight(model, phi);
+  if (!flight.Kinematics(times, out, burnout_state)) return false;
+  for (size_t i = 0; i < out->size(); ++i) {
+    (*out)[i].position = PlumeCentroid(model, phi, (*out)[i], shares[i]);
+  }
+  return true;
+}
+
+// Propagates once per evaluation point: plume centroid, velocity and
+// acceleration at every observation, and d (centroid, velocity) / d p when
+// Jacobians are wanted.
+class BoostTrajectoryCache : public ceres::EvaluationCallback {
+ public:
+  using Sensitivity = Eigen::Matrix<double, 6, kNumBoostParams>;
+
+  BoostTrajectoryCache(const BoostModelConfig* model, const BoostParameterization* parameterization,
+                       std::vector<double> times, std::vector<double> shares, const double* parameters)
+      : model_(model), parameterization_(parameterization), times_(std::move(times)),
+        shares_(std::move(shares)), parameters_(parameters), kinematics_(times_.size()),
+        sensitivities_(times_.size()) {}
+
+  void PrepareForEvaluation(bool evaluate_jacobians, bool /*new_evaluation_point*/) override {
+    has_sensitivities_ = false;
+    if (evaluate_jacobians) {
+      BoostJet p[kNumBoostParams];
+      for (int i = 0; i < kNumBoostParams; ++i) p[i] = BoostJet(parameters_[i], i);
+      std::vector<BodyKinematics<BoostJet>> k;
+      valid_ = PlumeKinematics(*model_, *parameterization_, p, times_, shares_, &k);
+      if (!valid_) return;
+      for (size_t i = 0; i < k.size(); ++i) {
+        for (int r = 0; r < 3; ++r) {
+          kinematics_[i].position[r] = k[i].position[r].a;
+          kinematics_[i].velocity[r] = k[i].velocity[r].a;
+          kinematics_[i].acceleration[r] = k[i].acceleration[r].a;
+          sensitivities_[i].row(r) = k[i].position[r].v.transpose();
+          sensitivities_[i].row(3 + r) = k[i].velocity[r].v.transpose();
+        }
+      }
+      has_sensitivities_ = true;
+    } else {
+      std::vector<BodyKinematics<double>> k;
+      valid_ = PlumeKinematics(*model_, *parameterization_, parameters_, times_, shares_, &k);
+      if (valid_) kinematics_ = std::move(k);
+    }
+  }
+
+  bool valid() const { return valid_; }
+  bool has_sensitivities() const { return has_sensitivities_; }
+  const BodyKinematics<double>& kinematics(size_t i) const { return kinematics_[i]; }
+  const Sensitivity& sensitivity(size_t i) const { return sensitivities_[i]; }
+
+ private:
+  const BoostModelConfig* model_;
+  const BoostParameterization* parameterization_;
+  std::vector<double> times_;
+  std::vector<double> shares_;
+  const double* parameters_;
+  std::vector<BodyKinematics<double>> kinematics_;
+  std::vector<Sensitivity> sensitivities_;
+  bool valid_ = false;
+  bool has_sensitivities_ = false;
+};
+
+// One observation: W (pixel(centroid kinematics) - observed), chained with
+// the cache's sensitivities (d pixel / d (r, v) by autodiff). The
+// acceleration enters only through the light-time step (~0.12 s): its
+// sensitivity is left out of the Jacobian (relative error ~1e-4).
+class BoostPixelResidual : public ceres::SizedCostFunction<2, kNumBoostParams> {
+ public:
+  BoostPixelResidual(const sim::SatelliteCamera* camera, const sim::LosOptions* los,
+                     const BoostTrajectoryCache* cache, size_t index, const Observation& observation)
+      : camera_(camera), los_(los), cache_(cache), index_(index), observation_(observation),
+        whitening_(ResidualWhitening(observation)) {}
+
+  bool Evaluate(double const* const* /*parameters*/, double* residuals, double** jacobians) const override {
+    if (!cache_->valid()) return false;
+    const BodyKinematics<double>& k = cache_->kinematics(index_);
+    const bool want = jacobians != nullptr && jacobians[0] != nullptr;
+    Eigen::Vector2d pixel;
+    Eigen::Matrix<double, 2, 6> d_pixel;
+    if (want) {
+      using Jet6 = ceres::Jet<double, 6>;
+      sim::Vector3<Jet6> r, v, a;
+      for (int i = 0; i < 3; ++i) {
+        r[i] = Jet6(k.position[i], i);
+        v[i] = Jet6(k.velocity[i], 3 + i);
+        a[i] = Jet6(k.acceleration[i]);
+      }
+      Jet6 px[2];
+      if (!PredictPixelFromKinematics(*camera_, observation_.t_s, r, v, a, *los_, px)) return false;
+      for (int i = 0; i < 2; ++i) {
+        pixel[i] = px[i].a;
+        d_pixel.row(i) = px[i].v.transpose();
+      }
+    } else {
+      double px[2];
+      if (!PredictPixelFromKinematics(*camera_, observation_.t_s, k.position, k.velocity, k.acceleration, *los_,
+                                      px)) {
+        return false;
+      }
+      pixel = Eigen::Vector2d(px[0], px[1]);
+    }
+    const Eigen::Vector2d r = whitening_ * (pixel - observation_.pixel);
+    residuals[0] = r[0];
+    residuals[1] = r[1];
+    if (want) {
+      IRTRACK_CHECK(cache_->has_sensitivities()) << "Jacobian asked of a cache without sensitivities";
+      Eigen::Map<Eigen::Matrix<double, 2, kNumBoostParams, Eigen::RowMajor>> j(jacobians[0]);
+      j = whitening_ * d_pixel * cache_->sensitivity(index_);
+    }
+    return true;
+  }
+
+ private:
+  const sim::SatelliteCamera* camera_;
+  const sim::LosOptions* los_;
+  const BoostTrajectoryCache* cache_;
+  size_t index_;
+  Observation observation_;
+  Eigen::Matrix2d whitening_;
+};
+
+// The lift-off acceleration's prior, (ve / (t_m - t0) - mean) / sigma.
+struct InitialAccelPrior {
+  const BoostParameterization* parameterization;
+  double mean, sigma;
+  template <typename T>
+  bool operator()(const T* p, T* residual) const {
+    const std::array<T, kNumBoostParams> phi = parameterization->Physical(p);
+    const T depletion = phi[kDepletionTime] - phi[kLaunchTime];
+    if (!(ScalarPart(depletion) > 0.0)) return false;
+    residual[0] = (phi[kExhaustVelocity] / depletion - T(mean)) / T(sigma);
+    return true;
+  }
+};
+
+// The priors: (phi_i - mean_i) / sigma_i (0 where there is none).
+class BoostPriorResidual : public ceres::SizedCostFunction<kNumBoostParams, kNumBoostParams> {
+ public:
+  BoostPriorResidual(const BoostPriors& priors, const BoostParameterization& parameterization)
+      : priors_(priors), parameterization_(parameterization) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const double* p = parameters[0];
+    for (int i = 0; i < kNumBoostParams; ++i) {
+      const double sigma = priors_.sigma[i];
+      const double phi = parameterization_.reference[i] + parameterization_.scale[i] * p[i];
+      residuals[i] = sigma > 0.0 ? (phi - priors_.mean[i]) / sigma : 0.0;
+    }
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, kNumBoostParams, kNumBoostParams, Eigen::RowMajor>> j(jacobians[0]);
+      j.setZero();
+      for (int i = 0; i < kNumBoostParams; ++i) {
+        if (priors_.sigma[i] > 0.0) j(i, i) = parameterization_.scale[i] / priors_.sigma[i];
+      }
+    }
+    return true;
+  }
+
+ private:
+  BoostPriors priors_;
+  BoostParameterization parameterization_;
+};
+
+// Adds the lift-off acceleration's prior (when it has one) to a problem.
+void AddInitialAccelPrior(ceres::Problem* problem, const BoostPriors& priors,
+                          const BoostParameterization* parameterization, double* p) {
+  if (!(priors.initial_accel_sigma_mps2 > 0.0)) return;
+  problem->AddResidualBlock(new ceres::AutoDiffCostFunction<InitialAccelPrior, 1, kNumBoostParams>(
+                                new InitialAccelPrior{parameterization, priors.initial_accel_mean_mps2,
+                                                      priors.initial_accel_sigma_mps2}),
+                            nullptr, p);
+}
+
+// Its whitened Jacobian row at p (zero without the prior).
+Eigen::Matrix<double, 1, kNumBoostParams> InitialAccelPriorRow(const BoostPriors& priors,
+                                                               const BoostParameterization* parameterization,
+                                                               const double* p) {
+  Eigen::Matrix<double, 1, kNumBoostParams> row = Eigen::Matrix<double, 1, kNumBoostParams>::Zero();
+  if (!(priors.initial_accel_sigma_mps2 > 0.0)) return row;
+  BoostJet pj[kNumBoostParams];
+  for (int i = 0; i < kNumBoostParams; ++i) pj[i] = BoostJet(p[i], i);
+  BoostJet r;
+  if (InitialAccelPrior{parameterization, priors.initial_accel_mean_mps2, priors.initial_accel_sigma_mps2}(pj, &r)) {
+    row = r.v.transpose();
+  }
+  return row;
+}
+
+// W = L^-1 with covariance = L L^T (W^T W = covariance^-1).
+Eigen::Matrix3d SqrtInformationOf3(const Eigen::Matrix3d& covariance) {
+  const Eigen::Matrix3d l = covariance.llt().matrixL();
+  return l.inverse();
+}
+
+// Triangulated points against the model's plume centroid (initialisation).
+struct PointFitCost {
+  const BoostModelConfig* model;
+  const BoostParameterization* parameterization;
+  std::vector<double> times;
+  std::vector<double> shares;
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Matrix3d> whitening;
+
+  template <typename T>
+  bool operator()(const T* p, T* residuals) const {
+    std::vector<BodyKinematics<T>> k;
+    if (!PlumeKinematics(*model, *parameterization, p, times, shares, &k)) return false;
+    for (size_t i = 0; i < points.size(); ++i) {
+      const sim::Vector3<T> e = whitening[i].cast<T>() * (k[i].position - points[i].cast<T>());
+      for (int r = 0; r < 3; ++r) residuals[3 * i + static_cast<size_t>(r)] = e[r];
+    }
+    return true;
+  }
+};
+
+// The generic nominal flight placed through the first triangulated point.
+BoostVector PlaceNominalFlight(const std::vector<TriangulatedPoint>& points, const BoostPriors& priors,
+                               double burnout_time_s, BoostModelConfig* model) {
+  const sim::Geodetic first = sim::GeodeticFromEcef(points.front().position_ecef);
+  model->reference = sim::Geodetic{first.latitude_rad, first.longitude_rad, model->pad_height_m};
+  const Eigen::Matrix3d enu = sim::EnuFromEcef(first.latitude_rad, first.longitude_rad);
+  // The ground track's heading: the points' horizontal motion (first to last
+  // third, robust to the noisy depth of single points).
+  const size_t n = points.size();
+  Eigen::Vector3d early = Eigen::Vector3d::Zero(), late = Eigen::Vector3d::Zero();
+  const size_t third = std::max<size_t>(1, n / 3);
+  for (size_t i = 0; i < third; ++i) early += points[i].position_ecef / static_cast<double>(third);
+  for (size_t i = n - third; i < n; ++i) late += points[i].position_ecef / static_cast<double>(third);
+  const Eigen::Vector3d move = enu * (late - early);
+  BoostVector phi = priors.mean;
+  phi[kLaunchNorth] = 0.0;
+  phi[kLaunchEast] = 0.0;
+  phi[kLaunchTime] = 0.0;
+  phi[kAzimuth] = std::atan2(move.x(), move.y());
+  phi[kBurnoutTime] = burnout_time_s;
+  // The nominal mass depletion after lift-off: ve / a0 of the priors' means,
+  // at least 1.25 burn times (a flight that has propellant to burn).
+  const double depletion_tau_s =
+      std::max(priors.mean[kExhaustVelocity] / priors.initial_accel_mean_mps2, 1.25 * burnout_time_s);
+  // The nominal flight from the reference pad at t0 = 0 until it reaches
+  // the first point's height (sampled every 0.5 s up to the burn-out).
+  std::array<double, kNumBoostParams> values;
+  for (int i = 0; i < kNumBoostParams; ++i) values[static_cast<size_t>(i)] = phi[i];
+  // Two passes: the first with lift-off at t = 0, the second with the
+  // lift-off the first placed (the burn-out comes that much sooner after it).
+  double tau_star = 0.5 * burnout_time_s;
+  double launch_guess_s = 0.0;
+  Eigen::Vector2d offset_en = Eigen::Vector2d::Zero();
+  for (int pass = 0; pass < 2; ++pass) {
+    const double tau_burnout = burnout_time_s - launch_guess_s;
+    values[kLaunchTime] = 0.0;
+    values[kBurnoutTime] = tau_burnout;
+    values[kDepletionTime] = depletion_tau_s;
+    const BoostFlight<double> flight(*model, values);
+    std::vector<double> times;
+    for (double t = 1.0; t < tau_burnout; t += 0.5) times.push_back(t);
+    std::vector<BodyKinematics<double>> k;
+    if (times.empty() || !flight.Kinematics(times, &k)) break;
+    const Eigen::Vector3d pad = flight.pad().position;
+    for (size_t i = 0; i < k.size(); ++i) {
+      if (sim::EllipsoidHeightApprox(k[i].position) >= first.height_m || i + 1 == k.size()) {
+        tau_star = times[i];
+        offset_en = (enu * (k[i].position - pad)).head<2>();
+        break;
+      }
+    }
+    launch_guess_s = points.front().t_s - tau_star;
+  }
+  phi[kLaunchTime] = points.front().t_s - tau_star;
+  phi[kDepletionTime] = phi[kLaunchTime] + depletion_tau_s;
+  phi[kLaunchEast] = -offset_en.x();
+  phi[kLaunchNorth] = -offset_en.y();
+  phi[kBurnoutTime] = burnout_time_s;
+  return phi;
+}
+
+// Adds the boost prior, sets up and solves a problem with one block.
+void SolveWith(ceres::Problem* problem, int max_iterations, ceres::Solver::Summary* summary) {
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = max_iterations;
+  options.function_tolerance = 1e-10;
+  options.gradient_tolerance = 1e-12;
+  options.parameter_tolerance = 1e-10;
+  options.num_threads = 1;
+  options.logging_type = ceres::SILENT;
+  ceres::Solve(options, problem, summary);
+}
+
+// The triangulated-point fit of step 1 (placement, then everything).
+BoostVector FitToPoints(const std::vector<TriangulatedPoint>& points, const BoostVector& start,
+                        const BoostOptions& options, const BoostModelConfig& model,
+                        const BoostParameterization& parameterization) {
+  auto* cost = new PointFitCost;
+  cost->model = &model;
+  cost->parameterization = &parameterization;
+  for (const TriangulatedPoint& point : points) {
+    cost->times.push_back(point.t_s);
+    cost->shares.push_back(1.0);
+    cost->points.push_back(point.position_ecef);
+    cost->whitening.push_back(SqrtInformationOf3(point.covariance));
+  }
+  BoostVector p = parameterization.Parameters(start);
+  ceres::Problem problem;
+  problem.AddResidualBlock(
+      new ceres::AutoDiffCostFunction<PointFitCost, ceres::DYNAMIC, kNumBoostParams>(
+          cost, 3 * static_cast<int>(points.size())),
+      nullptr, p.data());
+  problem.AddResidualBlock(new BoostPriorResidual(options.priors, parameterization), nullptr, p.data());
+  AddInitialAccelPrior(&problem, options.priors, &parameterization, p.data());
+  ceres::Solver::Summary summary;
+  // Placement only: pad, lift-off time and azimuth.
+  std::vector<int> fixed;
+  for (int i = 0; i < kNumBoostParams; ++i) {
+    if (i != kLaunchNorth && i != kLaunchEast && i != kLaunchTime && i != kAzimuth) fixed.push_back(i);
+  }
+  problem.SetManifold(p.data(), new ceres::SubsetManifold(kNumBoostParams, fixed));
+  SolveWith(&problem, options.initial.max_iterations, &summary);
+  problem.SetManifold(p.data(), nullptr);
+  SolveWith(&problem, options.initial.max_iterations, &summary);
+  return parameterization.reference + parameterization.scale.cwiseProduct(p);
+}
+
+// Inverse of a symmetric positive semi-definite matrix through its
+// eigen-decomposition (near-zero eigenvalues dropped) and its reciprocal
+// condition number.
+BoostMatrix SymmetricInverse(const BoostMatrix& h, double* reciprocal_condition) {
+  Eigen::SelfAdjointEigenSolver<BoostMatrix> eig(h);
+  const BoostVector values = eig.eigenvalues();
+  const double largest = values.maxCoeff();
+  *reciprocal_condition = largest > 0.0 ? std::max(0.0, values.minCoeff()) / largest : 0.0;
+  BoostVector inverse = BoostVector::Zero();
+  for (int i = 0; i < kNumBoostParams; ++i) {
+    if (values[i] > 1e-15 * largest) inverse[i] = 1.0 / values[i];
+  }
+  return eig.eigenvectors() * inverse.asDiagonal() * eig.eigenvectors().transpose();
+}
+
+}  // namespace
+
+std::vector<Observation> SelectBoostObservations(const std::vector<Track>& tracks,
+                                                 const std::vector<sim::SatelliteCamera>& cameras,
+                                                 double burnout_time_s, const BoostOptions& options,
+                                                 std::vector<double>* plume_share,
+                                                 std::vector<double>* body_flux_e) {
+  // The track to 5 s past the detector's burn-out; cut below at the drop
+  // found in the fluxes + tail_s.
+  std::vector<Observation> observations =
+      SelectObservations(tracks, cameras, -1e300, burnout_time_s + options.tail_s + 5.0);
+  const std::vector<Observation> body = SelectObservations(
+      tracks, cameras, burnout_time_s + options.body_flux_begin_s, burnout_time_s + options.body_flux_end_s);
+  std::vector<double> flux(cameras.size(), 0.0);
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    std::vector<double> f;
+    for (const Observation& o : body) {
+      if (o.camera_index == static_cast<int>(c) && o.flux_e > 0.0) f.push_back(o.flux_e);
+    }
+    // A body seen for at least ten frames; fewer is no steady level.
+    if (f.size() >= 10) {
+      std::nth_element(f.begin(), f.begin() + static_cast<std::ptrdiff_t>(f.size() / 2), f.end());
+      flux[c] = f[f.size() / 2];
+    }
+  }
+  // After the cut-off the plume fades exponentially; its flux, extrapolated
+  // from the first second after the drop (where it outshines anything
+  // else), gives each later detection's plume share: a body heated by the
+  // air or bright of its own pulls the centroid to itself as the plume fades.
+  // The fade starts where the flux leaves the boost plateau: the first
+  // detection within +-5 s of the detector's burn-out that is 10 % below
+  // the median of the 2 s before it, with the next two lower still (found
+  // here from the fluxes, so a burn-out timed late on a glowing body does
+  // not mix the body into the fit of the fade).
+  std::vector<double> drop_s(cameras.size(), burnout_time_s);
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    std::vector<const Observation*> seq;
+    for (const Observation& o : observations) {
+      if (o.camera_index == static_cast<int>(c) && o.flux_e > 0.0) seq.push_back(&o);
+    }
+    for (size_t i = 0; i + 2 < seq.size(); ++i) {
+      const double t = seq[i]->t_s;
+      if (t < burnout_time_s - 5.0 || t > burnout_time_s + 5.0) continue;
+      std::vector<double> before;
+      for (size_t j = 0; j < i; ++j) {
+        if (seq[j]->t_s >= t - 2.0) before.push_back(seq[j]->flux_e);
+      }
+      if (before.size() < 5) continue;
+      std::nth_element(before.begin(), before.begin() + static_cast<std::ptrdiff_t>(before.size() / 2), before.end());
+      const double plateau = before[before.size() / 2];
+      if (seq[i]->flux_e < 0.9 * plateau && seq[i + 1]->flux_e < seq[i]->flux_e &&
+          seq[i + 2]->flux_e < seq[i + 1]->flux_e) {
+        drop_s[c] = t - 1e-6;
+        break;
+      }
+    }
+  }
+  std::vector<bool> has_decay(cameras.size(), false);
+  std::vector<double> decay_c(cameras.size(), 0.0), decay_s(cameras.size(), 0.0);
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    double sw = 0, st = 0, sy = 0, stt = 0, sty = 0;
+    for (const Observation& o : observations) {
+      if (o.camera_index != static_cast<int>(c) || !(o.flux_e > 0.0)) continue;
+      const double dt = o.t_s - drop_s[c];
+      if (dt <= 0.0 || dt > options.decay_fit_s) continue;
+      const double y = std::log(o.flux_e);
+      sw += 1;
+      st += dt;
+      sy += y;
+      stt += dt * dt;
+      sty += dt * y;
+    }
+    const double det = sw * stt - st * st;
+    if (sw >= 3 && det > 0.0) {
+      decay_s[c] = (sw * sty - st * sy) / det;
+      decay_c[c] = (sy - decay_s[c] * st) / sw;
+      has_decay[c] = decay_s[c] < 0.0;
+    }
+  }
+  // The plateau: the median flux of the 5 s before the drop. Detections
+  // before it whose flux is below min_flux_fraction of it are left out:
+  // the plume still climbing through the absorbing air, its lower part
+  // hidden, its centroid pulled to the body by an amount the generic model
+  // does not know.
+  std::vector<double> plateau(cameras.size(), 0.0);
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    std::vector<double> f;
+    for (const Observation& o : observations) {
+      if (o.camera_index == static_cast<int>(c) && o.flux_e > 0.0 && o.t_s < drop_s[c] && o.t_s >= drop_s[c] - 5.0) {
+        f.push_back(o.flux_e);
+      }
+    }
+    if (!f.empty()) {
+      std::nth_element(f.begin(), f.begin() + static_cast<std::ptrdiff_t>(f.size() / 2), f.end());
+      plateau[c] = f[f.size() / 2];
+    }
+  }
+  std::vector<Observation> kept;
+  plume_share->clear();
+  for (const Observation& o : observations) {
+    const size_t c = static_cast<size_t>(o.camera_index);
+    const double dt = o.t_s - drop_s[c];
+    if (dt <= 0.0 && o.flux_e > 0.0 && o.flux_e < options.min_flux_fraction * plateau[c]) continue;
+    if (dt > options.tail_s) continue;
+    // During boost the plume outshines the body (taken as dark: a body's
+    // own glow after burn-out says nothing of it before); after the drop,
+    // the extrapolated fade over the flux.
+    double share = 1.0;
+    if (dt > 0.0 && has_decay[c] && o.flux_e > 0.0) share = std::exp(decay_c[c] + decay_s[c] * dt) / o.flux_e;
+    kept.push_back(o);
+    plume_share->push_back(std::clamp(share, 0.0, 1.0));
+  }
+  observations = std::move(kept);
+  if (body_flux_e != nullptr) *body_flux_e = flux;
+  return observations;
+}
+
+bool PredictBoostPixel(const BoostModelConfig& model, const BoostVector& phi,
+                       const std::vector<sim::SatelliteCamera>& cameras, const sim::LosOptions& los,
+                       const std::vector<Observation>& observations, const std::vector<double>& plume_share,
+                       std::vector<Eigen::Vector2d>* pixels) {
+  std::vector<size_t> order(observations.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return observations[a].t_s < observations[b].t_s; });
+  std::vector<double> times, shares;
+  for (const size_t i : order) {
+    times.push_back(observations[i].t_s);
+    shares.push_back(plume_share[i]);
+  }
+  BoostParameterization identity;
+  identity.reference.setZero();
+  identity.scale.setOnes();
+  std::vector<BodyKinematics<double>> k;
+  if (!PlumeKinematics(model, identity, phi.data(), times, shares, &k)) return false;
+  pixels->assign(observations.size(), Eigen::Vector2d::Zero());
+  for (size_t j = 0; j < order.size(); ++j) {
+    const Observation& o = observations[order[j]];
+    double px[2];
+    if (!PredictPixelFromKinematics(cameras[static_cast<size_t>(o.camera_index)], o.t_s, k[j].position,
+                                    k[j].velocity, k[j].acceleration, los, px)) {
+      return false;
+    }
+    (*pixels)[order[j]] = Eigen::Vector2d(px[0], px[1]);
+  }
+  return true;
+}
+
+BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
+                            const std::vector<double>& plume_share_in,
+                            const std::vector<sim::SatelliteCamera>& cameras, const sim::LosOptions& los,
+                            const sim::BallisticModel& impact_dynamics, double burnout_time_s,
+                            double burnout_sigma_s, const BoostOptions& options_in) {
+  options_in.Validate();
+  IRTRACK_CHECK(plume_share_in.size() == observations_in.size()) << "one plume share per observation";
+  const auto t_start = Clock::now();
+  BoostEstimate out;
+  BoostOptions options = options_in;
+  options.priors.mean[kBurnoutTime] = burnout_time_s;
+  options.priors.sigma[kBurnoutTime] = std::max(burnout_sigma_s, options.min_burnout_sigma_s);
+
+  // Time order (the cache walks the flight forward).
+  std::vector<size_t> order(observations_in.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return observations_in[a].t_s < observations_in[b].t_s; });
+  for (const size_t i : order) {
+    out.observations.push_back(observations_in[i]);
+    out.plume_share.push_back(plume_share_in[i]);
+  }
+  const std::vector<Observation>& observations = out.observations;
+  BoostSummary& summary = out.summary;
+  summary.num_observations = static_cast<int>(observations.size());
+  summary.observations_per_camera = CountPerCamera(observations, cameras.size());
+  auto fail = [&](const std::string& why) {
+    summary.failure = why;
+    summary.solve_time_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+    return out;
+  };
+  int seeing = 0;
+  for (const int n : summary.observations_per_camera) seeing += n >= options.min_observations_per_camera ? 1 : 0;
+  if (seeing < 2) {
+    return fail("too few plume observations: need at least " + std::to_string(options.min_observations_per_camera) +
+                " in each of two cameras before burn-out + " + std::to_string(options.tail_s) + " s");
+  }
+
+  // 1. Triangulation and the start.
+  InitialGuessOptions triangulation = options.initial;
+  const std::vector<TriangulatedPoint> points = TriangulateTracks(observations, cameras, triangulation);
+  if (points.size() < 5) {
+    return fail("the plume track triangulates to " + std::to_string(points.size()) +
+                " points (need 5: the cameras must see the boost at the same time)");
+  }
+  // The detector saw the cut-off one light time (~0.125 s from GEO) after
+  // it happened; the model's times are the target's own.
+  double light_time_s = 0.0;
+  for (const sim::SatelliteCamera& camera : cameras) {
+    light_time_s += (camera.position_ecef - points.back().position_ecef).norm() / kSpeedOfLight /
+                    static_cast<double>(cameras.size());
+  }
+  const double burnout_emit_s = burnout_time_s - light_time_s;
+  options.priors.mean[kBurnoutTime] = burnout_emit_s;
+  BoostModelConfig& model = out.model;
+  model = options.model;
+  BoostVector start = PlaceNominalFlight(points, options.priors, burnout_emit_s, &model);
+  BoostParameterization parameterization;
+  parameterization.reference = start;
+  try {
+    start = FitToPoints(points, start, options, model, parameterization);
+  } catch (const std::exception& e) {
+    return fail(std::string("initialisation failed: ") + e.what());
+  }
+  parameterization.reference = start;
+
+  // 2. The pixel fit, twice: first with the burn-out time loose
+  // (release_burnout_sigma_s: the track's kinematics place the cut-off),
+  // then with the detector's prior if the two agree (within
+  // release_burnout_z of their combined sigma). A detector that timed the
+  // drop of a plume into a glowing body late does not drag the fit away.
+  std::vector<double> times, shares;
+  for (size_t i = 0; i < observations.size(); ++i) {
+    times.push_back(observations[i].t_s);
+    shares.push_back(out.plume_share[i]);
+  }
+  auto solve = [&](const BoostPriors& priors, ceres::Solver::Summary* solver_summary) {
+    BoostVector p = BoostVector::Zero();
+    BoostTrajectoryCache cache(&model, &parameterization, times, shares, p.data());
+    ceres::Problem::Options problem_options;
+    problem_options.evaluation_callback = &cache;
+    ceres::Problem problem(problem_options);
+    for (size_t i = 0; i < observations.size(); ++i) {
+      const Observation& o = observations[i];
+      auto* residual = new BoostPixelResidual(&cameras[static_cast<size_t>(o.camera_index)], &los, &cache, i, o);
+      ceres::LossFunction* loss =
+          options.robust_loss_sigma > 0.0 ? new ceres::HuberLoss(options.robust_loss_sigma) : nullptr;
+      problem.AddResidualBlock(residual, loss, p.data());
+    }
+    problem.AddResidualBlock(new BoostPriorResidual(priors, parameterization), nullptr, p.data());
+    AddInitialAccelPrior(&problem, priors, &parameterization, p.data());
+    SolveWith(&problem, options.max_iterations, solver_summary);
+    double burnout_sigma_s = 0.0;
+    if (solver_summary->IsSolutionUsable()) {
+      // The cut-off's sigma at the solution (robustified Jacobian, priors
+      // included).
+      ceres::CRSMatrix crs;
+      double cost = 0.0;
+      if (problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, &crs)) {
+        Eigen::MatrixXd j = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+        for (int r = 0; r < crs.num_rows; ++r) {
+          for (int k = crs.rows[static_cast<size_t>(r)]; k < crs.rows[static_cast<size_t>(r) + 1]; ++k) {
+            j(r, crs.cols[static_cast<size_t>(k)]) = crs.values[static_cast<size_t>(k)];
+          }
+        }
+        double rcond = 0.0;
+        const BoostMatrix c = SymmetricInverse(j.transpose() * j, &rcond);
+        burnout_sigma_s = parameterization.scale[kBurnoutTime] * std::sqrt(std::max(0.0, c(kBurnoutTime, kBurnoutTime)));
+      }
+      parameterization.reference = parameterization.reference + parameterization.scale.cwiseProduct(p);
+    }
+    return burnout_sigma_s;
+  };
+  BoostPriors loose = options.priors;
+  loose.sigma[kBurnoutTime] = std::max(options.release_burnout_sigma_s, options.priors.sigma[kBurnoutTime]);
+  ceres::Solver::Summary solver_summary;
+  double kinematic_sigma_s = solve(loose, &solver_summary);
+  int iterations = static_cast<int>(solver_summary.iterations.size()) - 1;
+  summary.initial_cost = solver_summary.initial_cost;
+  if (!solver_summary.IsSolutionUsable()) return fail("the boost fit failed: " + solver_summary.message);
+  // Variance components: a saturated plume's centroid sigmas are the
+  // detector's noise alone, not the errors the fit sees (its shape, the
+  // smear). Each camera's whitened residuals' robust spread (1.4826 x
+  // median |r|), when above 1, scales that camera's covariances, and the
+  // loose fit is repeated: the Huber threshold is in sigmas that mean
+  // something, and the covariance counts what the residuals show.
+  summary.camera_sigma_scale.assign(cameras.size(), 1.0);
+  if (options.scale_covariance_by_residuals) {
+    std::vector<Eigen::Vector2d> pixels;
+    if (PredictBoostPixel(model, parameterization.reference, cameras, los, observations, out.plume_share, &pixels)) {
+      bool scaled = false;
+      for (size_t c = 0; c < cameras.size(); ++c) {
+        std::vector<double> r;
+        for (size_t i = 0; i < observations.size(); ++i) {
+          if (observations[i].camera_index != static_cast<int>(c)) continue;
+          const Eigen::Vector2d w = ResidualWhitening(observations[i]) * (pixels[i] - observations[i].pixel);
+          r.push_back(std::abs(w[0]));
+          r.push_back(std::abs(w[1]));
+        }
+        if (r.size() < 10) continue;
+        std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+        const double spread = 1.4826 * r[r.size() / 2];
+        if (spread > 1.0) {
+          summary.camera_sigma_scale[c] = spread;
+          for (Observation& o : out.observations) {
+            if (o.camera_index == static_cast<int>(c)) o.covariance *= spread * spread;
+          }
+          scaled = true;
+        }
+      }
+      if (scaled) {
+        kinematic_sigma_s = solve(loose, &solver_summary);
+        iterations += static_cast<int>(solver_summary.iterations.size()) - 1;
+        if (!solver_summary.IsSolutionUsable()) return fail("the boost fit failed: " + solver_summary.message);
+      }
+    }
+  }
+  const double kinematic_burnout_s = parameterization.reference[kBurnoutTime];
+  // The loose fit's cut-off still leans on its loose prior; its sigma is
+  // that of the kinematics (and the prior), against the detector's.
+  const double z = (kinematic_burnout_s - options.priors.mean[kBurnoutTime]) /
+                   std::hypot(options.priors.sigma[kBurnoutTime], kinematic_sigma_s);
+  BoostPriors used = options.priors;
+  if (std::abs(z) <= options.release_burnout_z) {
+    solve(options.priors, &solver_summary);
+    iterations += static_cast<int>(solver_summary.iterations.size()) - 1;
+    if (!solver_summary.IsSolutionUsable()) return fail("the boost fit failed: " + solver_summary.message);
+  } else {
+    used = loose;
+    char note[256];
+    std::snprintf(note, sizeof(note),
+                  "; the detector's burn-out (%.3f s, target time) is %.1f sigma from the track's kinematics "
+                  "(%.3f s): its prior was released to %.2f s",
+                  options.priors.mean[kBurnoutTime], z, kinematic_burnout_s, loose.sigma[kBurnoutTime]);
+    summary.burnout_note = note + 2;
+  }
+  summary.iterations = iterations;
+  summary.final_cost = solver_summary.final_cost;
+  summary.message = solver_summary.message + (summary.burnout_note.empty() ? "" : "; " + summary.burnout_note);
+  summary.converged = solver_summary.termination_type == ceres::CONVERGENCE;
+  options.priors = used;
+  BoostVector p = BoostVector::Zero();
+  BoostTrajectoryCache cache(&model, &parameterization, times, shares, p.data());
+
+  // 3. Jacobian, residuals and covariance at the estimate.
+  cache.PrepareForEvaluation(true, true);
+  if (!cache.valid()) return fail("the boost fit ended on parameters that make no flight");
+  const Eigen::Index n_rows = 2 * static_cast<Eigen::Index>(observations.size());
+  Eigen::MatrixXd jacobian(n_rows, kNumBoostParams);
+  double chi2 = 0.0, sum_px2 = 0.0;
+  out.residuals_px.resize(observations.size());
+  for (size_t i = 0; i < observations.size(); ++i) {
+    BoostPixelResidual residual(&cameras[static_cast<size_t>(observations[i].camera_index)], &los, &cache, i,
+                                observations[i]);
+    double r[2];
+    double j[2 * kNumBoostParams];
+    double* jacobians[1] = {j};
+    const double* parameters[1] = {p.data()};
+    if (!residual.Evaluate(parameters, r, jacobians)) return fail("target behind a camera at the estimate");
+    jacobian.block(2 * static_cast<Eigen::Index>(i), 0, 2, kNumBoostParams) =
+        Eigen::Map<Eigen::Matrix<double, 2, kNumBoostParams, Eigen::RowMajor>>(j);
+    chi2 += r[0] * r[0] + r[1] * r[1];
+    const Eigen::Matrix2d w = ResidualWhitening(observations[i]);
+    out.residuals_px[i] = w.inverse() * Eigen::Vector2d(r[0], r[1]);
+    sum_px2 += out.residuals_px[i].squaredNorm();
+  }
+  const double dof = std::max(1.0, static_cast<double>(n_rows - kNumBoostParams));
+  summary.rms_residual_px = std::sqrt(sum_px2 / static_cast<double>(n_rows));
+  summary.rms_normalized = std::sqrt(chi2 / static_cast<double>(n_rows));
+  summary.reduced_chi2 = chi2 / dof;
+  BoostMatrix information = jacobian.transpose() * jacobian;
+  for (int i = 0; i < kNumBoostParams; ++i) {
+    if (options.priors.sigma[i] > 0.0) {
+      const double s = parameterization.scale[i] / options.priors.sigma[i];
+      information(i, i) += s * s;
+    }
+  }
+  {
+    const Eigen::Matrix<double, 1, kNumBoostParams> row = InitialAccelPriorRow(options.priors, &parameterization, p.data());
+    information += row.transpose() * row;
+  }
+  const BoostMatrix crlb_scaled = SymmetricInverse(information, &summary.reciprocal_condition);
+  if (summary.reciprocal_condition < 1e-16) {
+    return fail("degenerate geometry: the boost fit's information has reciprocal condition " +
+                std::to_string(summary.reciprocal_condition));
+  }
+  summary.covariance_scale =
+      options.scale_covariance_by_residuals ? std::max(1.0, summary.reduced_chi2) : 1.0;
+  const BoostMatrix scale = parameterization.scale.asDiagonal();
+  out.crlb = scale * crlb_scaled * scale;
+  out.covariance = summary.covariance_scale * out.crlb;
+  out.parameters = parameterization.reference + parameterization.scale.cwiseProduct(p);
+
+  // 4. Launch point, burn-out state and impact.
+  const BoostVector& phi = out.parameters;
+  double lat = 0.0, lon = 0.0;
+  PadLatLon(model, phi[kLaunchNorth], phi[kLaunchEast], &lat, &lon);
+  out.launch = sim::Geodetic{lat, lon, model.pad_height_m};
+  // East, north order for the ground ellipse.
+  Eigen::Matrix2d en;
+  en << out.covariance(kLaunchEast, kLaunchEast), out.covariance(kLaunchEast, kLaunchNorth),
+      out.covariance(kLaunchNorth, kLaunchEast), out.covariance(kLaunchNorth, kLaunchNorth);
+  out.launch_covariance_en = en;
+  out.launch_ellipse = EllipseFromCovariance(en);
+  out.launch_time_s = phi[kLaunchTime];
+  out.launch_time_sigma_s = std::sqrt(out.covariance(kLaunchTime, kLaunchTime));
+  out.burnout_time_s = phi[kBurnoutTime];
+  out.burnout_time_sigma_s = std::sqrt(out.covariance(kBurnoutTime, kBurnoutTime));
+
+  BoostJet pj[kNumBoostParams];
+  for (int i = 0; i < kNumBoostParams; ++i) pj[i] = BoostJet(p[i], i);
+  std::vector<BodyKinematics<BoostJet>> unused;
+  sim::Vector6<BoostJet> burnout;
+  if (!PlumeKinematics(model, parameterization, pj, times, shares, &unused, &burnout)) {
+    return fail("the boost fit ended on parameters that make no flight");
+  }
+  Eigen::Matrix<double, 6, kNumBoostParams> g;
+  for (int r = 0; r < 6; ++r) {
+    out.burnout_state[r] = burnout[r].a;
+    g.row(r) = burnout[r].v.transpose();
+  }
+  out.burnout_covariance.setZero();
+  out.burnout_crlb.setZero();
+  out.burnout_covariance.topLeftCorner<6, 6>() = summary.covariance_scale * g * crlb_scaled * g.transpose();
+  out.burnout_crlb.topLeftCorner<6, 6>() = g * crlb_scaled * g.transpose();
+  const double q_variance = options.drag_log_sigma * options.drag_log_sigma;
+  out.burnout_covariance(6, 6) = q_variance;
+  out.burnout_crlb(6, 6) = q_variance;
+  out.impact = PredictImpact(out.burnout_time_s, out.burnout_state, 0.0, out.burnout_covariance, impact_dynamics);
+  if (out.impact.valid) {
+    out.crlb_impact_ellipse = EllipseFromCovariance(out.impact.ground_jacobian * out.burnout_crlb *
+                                                    out.impact.ground_jacobian.transpose());
+  }
+  summary.solve_time_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  if (!out.impact.valid) summary.failure = "no impact from the burn-out state: " + out.impact.failure;
+  return out;
+}
+
+}  // namespace irtrack::estimate

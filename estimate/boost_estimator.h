@@ -1,0 +1,193 @@
+// SPDX-License-Identifier: MIT
+// The boost-phase estimator: the generic powered-flight model of
+// estimate/boost_model.h fitted to the plume detections of two (or more)
+// cameras, from first detection (above the atmosphere's burn-through
+// altitude) to the end of the plume's tail-off after cut-off. It gives the
+// launch point and time (extrapolated back to the ground through the model),
+// the burn-out state, and the impact point from that state through the
+// ballistic propagator with drag (estimate/impact.h), each with its
+// covariance. No oracle: it reads the detections, the cameras, the
+// detector's burn-out time and the generic priors of BoostPriors, never the
+// vehicle that flew.
+//
+// Observations: per camera, the target track up to the drop of its flux
+// + tail_s (SelectObservations), without the boost detections fainter than
+// min_flux_fraction of the plume's plateau (the plume burning through the
+// absorbing air). Each detection's plume share w (the part of its flux
+// that is plume) places the model's centroid between body and plume.
+// During boost w = 1 (the plume outshines any body). The fade starts where
+// the flux leaves the plateau; after it w = F_plume(t) / F, F_plume the
+// exponential fade fitted to the first second of fluxes after the drop and
+// extrapolated, so a body that is bright after cut-off (paper.yaml, or one
+// heated by the air after a low burn-out) pulls the tail-off centroids to
+// itself as the plume fades, and its coast is fitted as the body's.
+//
+// Steps:
+//  1. Triangulation of the plume track (estimate/initial_guess.h, 1 s
+//     points). The generic nominal flight (the priors' means) is placed so
+//     that it passes through the first point at its height, heading along
+//     the points' ground track; a fit of the model to the triangulated
+//     points (whitened by their covariances) refines the start, first with
+//     only the pad, lift-off time and azimuth free, then with all.
+//  2. Ceres Levenberg-Marquardt on the whitened pixel residuals (the
+//     apparent projection of estimate/measurement_model.h), Huber loss in
+//     sigmas, with the priors as residuals. BoostTrajectoryCache propagates
+//     once per evaluation point (ceres::Jet for the 13 sensitivities).
+//  3. Covariance: the inverse of the Fisher information of the same
+//     residuals and priors at the estimate. With scale_covariance_by_residuals
+//     each camera's centroid sigmas are first scaled by the robust spread of
+//     its whitened residuals (when above 1: a saturated plume's centroid
+//     errors are partly model error, which the detector's sigmas do not
+//     know), and the covariance by the remaining reduced chi-square when it
+//     exceeds 1. The Cramer-Rao bound of the same model and data is the
+//     inverse without the chi-square factor (the white bound at the
+//     estimate, with the scaled sigmas).
+//  4. Burn-out state (body, ECEF, at the fitted cut-off) and its covariance
+//     through the model's sensitivities; the impact from it with the
+//     terminal drag and its ln(beta) prior (drag_log_sigma), as the
+//     ballistic fit does.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/detection.h"
+#include "estimate/boost_model.h"
+#include "estimate/impact.h"
+#include "estimate/initial_guess.h"
+#include "estimate/observation.h"
+#include "estimate/trajectory_estimator.h"
+#include "sim/ballistic_propagator.h"
+#include "sim/line_of_sight.h"
+#include "sim/satellite_camera.h"
+
+namespace irtrack::estimate {
+
+// Gaussian priors on the physical parameters (sigma 0: none). The generic
+// values (Generic()) span single-stage ballistic missiles of 300-3000 km
+// range, not one vehicle; docs/accuracy.md lists them with their sources.
+struct BoostPriors {
+  BoostVector mean = BoostVector::Zero();
+  BoostVector sigma = BoostVector::Zero();
+  // The lift-off thrust acceleration a0 = ve / (t_m - t0) [m/s^2] (0: none).
+  double initial_accel_mean_mps2 = 0.0;
+  double initial_accel_sigma_mps2 = 0.0;
+  static BoostPriors Generic();
+};
+
+struct BoostOptions {
+  BoostModelConfig model;  // `reference` is set by the initialisation
+  BoostPriors priors = BoostPriors::Generic();
+  // Observations up to the drop of the flux + this [s] (the tail-off).
+  // The fading plume's centroid is modelled by its flux share (above); the
+  // coast after the cut-off is what times it from the kinematics, but past
+  // ~2 s the residuals on a body heated by the air reach 0.3 px
+  // (paper_dark_body.yaml), more than the share model holds.
+  double tail_s = 3.0;
+  // [s] after burn-out: where the body's own flux is measured (the plume
+  // share during boost).
+  double body_flux_begin_s = 10.0;
+  double body_flux_end_s = 30.0;
+  // [s] after burn-out: the plume's exponential fade is fitted to the
+  // fluxes of this span and extrapolated (the plume share after cut-off).
+  double decay_fit_s = 1.0;
+  // Boost detections fainter than this share of the plume's flux plateau
+  // (the 5 s before the drop) are left out: the plume still burning
+  // through the absorbing air, its centroid pulled to the body.
+  double min_flux_fraction = 0.1;
+  // Smallest 1-sigma of the burn-out time prior [s] (a detector that claims
+  // less is not believed below this).
+  double min_burnout_sigma_s = 0.01;
+  // The first fit's burn-out prior [s], and how many combined sigmas its
+  // cut-off may differ from the detector's before the detector's prior is
+  // left out of the final fit.
+  double release_burnout_sigma_s = 0.5;
+  double release_burnout_z = 4.0;
+  double robust_loss_sigma = 3.0;  // Huber threshold [sigma]; <= 0: none
+  int max_iterations = 100;
+  int min_observations_per_camera = 10;
+  bool scale_covariance_by_residuals = true;
+  // ln(beta) of the terminal-phase drag: prior sigma for the impact (as the
+  // ballistic fit's drag_log_sigma; 0: beta exact).
+  double drag_log_sigma = 0.0;
+  InitialGuessOptions initial;
+
+  void Validate() const;
+};
+
+struct BoostSummary {
+  bool converged = false;
+  int iterations = 0;
+  int num_observations = 0;
+  std::vector<int> observations_per_camera;
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  double rms_residual_px = 0.0;    // per image axis
+  double rms_normalized = 0.0;     // whitened, per axis
+  double reduced_chi2 = 0.0;       // of the pixel residuals
+  double covariance_scale = 1.0;   // applied to the covariance
+  // Per camera: the factor on the detector's centroid sigmas (the robust
+  // spread of the first fit's whitened residuals, when above 1).
+  std::vector<double> camera_sigma_scale;
+  double reciprocal_condition = 0.0;
+  double solve_time_s = 0.0;
+  std::string message;
+  std::string burnout_note;  // set when the detector's burn-out was not used
+  std::string failure;  // empty when usable
+  bool IsUsable() const { return failure.empty(); }
+};
+
+struct BoostEstimate {
+  BoostModelConfig model;          // with the reference used
+  BoostVector parameters = BoostVector::Zero();  // physical (BoostParam order)
+  BoostMatrix covariance = BoostMatrix::Zero();  // of the physical parameters
+  BoostMatrix crlb = BoostMatrix::Zero();        // white bound at the estimate
+  // Launch point (pad, height fixed) and its covariance east, north [m^2].
+  sim::Geodetic launch;
+  Eigen::Matrix2d launch_covariance_en = Eigen::Matrix2d::Zero();
+  GroundEllipse launch_ellipse;
+  double launch_time_s = 0.0;
+  double launch_time_sigma_s = 0.0;
+  double burnout_time_s = 0.0;
+  double burnout_time_sigma_s = 0.0;
+  // The body at cut-off, ECEF [m, m/s], and the covariance of (state,
+  // ln beta of the terminal drag), 7x7; its 6x6 block is the state's.
+  sim::Vector6<double> burnout_state = sim::Vector6<double>::Zero();
+  Matrix7d burnout_covariance = Matrix7d::Zero();
+  Matrix7d burnout_crlb = Matrix7d::Zero();
+  ImpactPrediction impact;
+  GroundEllipse crlb_impact_ellipse;
+  BoostSummary summary;
+  std::vector<Observation> observations;
+  std::vector<double> plume_share;
+  std::vector<Eigen::Vector2d> residuals_px;  // predicted - observed
+  std::vector<double> body_flux_e;             // per camera [e-] (0: dark)
+};
+
+// Which observations the boost fit takes (see the file comment) and each
+// one's plume share.
+std::vector<Observation> SelectBoostObservations(const std::vector<Track>& tracks,
+                                                 const std::vector<sim::SatelliteCamera>& cameras,
+                                                 double burnout_time_s, const BoostOptions& options,
+                                                 std::vector<double>* plume_share,
+                                                 std::vector<double>* body_flux_e = nullptr);
+
+// Fits the model. Never throws for a numerical outcome (too few
+// observations, one camera blind, no convergence): the summary's failure
+// says why. `impact_dynamics` carries the terminal drag for the impact.
+// `burnout_time_s` is the detector's (when the cameras saw the drop: the
+// prior is one light time earlier, in the target's time like the model).
+BoostEstimate EstimateBoost(const std::vector<Observation>& observations, const std::vector<double>& plume_share,
+                            const std::vector<sim::SatelliteCamera>& cameras, const sim::LosOptions& los,
+                            const sim::BallisticModel& impact_dynamics, double burnout_time_s,
+                            double burnout_sigma_s, const BoostOptions& options);
+
+// The plume-centroid pixel of observation `o` for physical parameters phi
+// (double; for tests and residual plots). False if the flight is invalid.
+bool PredictBoostPixel(const BoostModelConfig& model, const BoostVector& phi,
+                       const std::vector<sim::SatelliteCamera>& cameras, const sim::LosOptions& los,
+                       const std::vector<Observation>& observations, const std::vector<double>& plume_share,
+                       std::vector<Eigen::Vector2d>* pixels);
+
+}  // namespace irtrack::estimate
