@@ -7,11 +7,13 @@ irtrack_add_library(NAME irtrack_detect
   SRCS
     background.cc
     burnout.cc
+    burnout_subframe.cc
     centroid_detector.cc
     cramer_rao.cc
     dataset_io.cc
     frame_io.cc
     limb_mask.cc
+    plume_fit.cc
     psf_fit.cc
     scoring.cc
     tracker.cc

@@ -33,6 +33,9 @@ void BurnoutOptions::Validate() const {
   CheckRange("min_followed_s", min_followed_s, 0.0, 1e6);
   CheckRange("knee_sigma", knee_sigma, 0.0, 1e3);
   CheckRange("knee_min_drop_log10", knee_min_drop_log10, 0.0, 10.0);
+  CheckRange("integration_time_s", integration_time_s, 0.0, 1e4);
+  CheckRange("max_subframe_shift_s", max_subframe_shift_s, 0.0, 1e6);
+  subframe.Validate();
 }
 
 BurnoutEstimate EstimateBurnoutFromSeries(const std::vector<Detection>& series,
@@ -98,6 +101,17 @@ BurnoutEstimate EstimateBurnoutFromSeries(const std::vector<Detection>& series,
       best.level_after_log10_e = m2;
       best.last_bright_frame = s[k - 1]->frame_index;
       best.first_dim_frame = s[k]->frame_index;
+      if (options.subframe_timing && options.integration_time_s > 0.0) {
+        std::vector<FluxSample> flux;
+        for (const Detection* d : s) flux.push_back({d->t_s, d->flux_e, d->snr});
+        const SubframeCutoff cut =
+            FitSubframeCutoff(flux, best.t_s, options.integration_time_s, options.subframe);
+        if (cut.found && std::fabs(cut.t_s - best.t_s) <= options.max_subframe_shift_s) {
+          best.method = "subframe_flux";
+          best.t_s = cut.t_s;
+          best.sigma_s = cut.sigma_s;
+        }
+      }
     }
   }
   return best;

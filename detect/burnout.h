@@ -13,6 +13,11 @@
 // burn-out lies between the last sample at the boost level and the first
 // below it: the estimate is the middle of that interval, its 1-sigma the
 // interval over sqrt(12) (uniform).
+// When the integration time is known, the step is then timed inside the
+// frames around it from their fluxes (detect/burnout_subframe.h: the
+// boost level before, the plume's exponential fading after, the frame that
+// straddles the cut-off in between): method "subframe_flux", with the
+// fit's 1-sigma; the interval above stays the fallback.
 // If there is no such drop but the brightest track simply ends (a body too
 // dark to see after burn-out), the end of the track (half a sample step after
 // its last detection) is reported with method "track_end": that is only a
@@ -31,6 +36,7 @@
 #include <vector>
 
 #include "core/detection.h"
+#include "detect/burnout_subframe.h"
 
 namespace irtrack::detect {
 
@@ -44,6 +50,14 @@ struct BurnoutOptions {
   // max(knee_sigma * the boost scatter, knee_min_drop_log10).
   double knee_sigma = 5.0;            // [sigma of log10 flux]
   double knee_min_drop_log10 = 0.05;  // [decades]
+  // Sub-frame timing (detect/burnout_subframe.h) of a log_flux_step drop,
+  // when the sensor's integration time is known (> 0; `irtrack detect`
+  // takes it from cameras.yaml's sensor block): method "subframe_flux".
+  bool subframe_timing = true;
+  double integration_time_s = 0.0;    // [s] exposure of a frame; 0: unknown
+  // A sub-frame time farther than this from the knee's is not trusted.
+  double max_subframe_shift_s = 0.5;  // [s]
+  SubframeCutoffOptions subframe;
 
   void Validate() const;
 };
@@ -52,7 +66,8 @@ struct BurnoutEstimate {
   bool found = false;
   double t_s = 0.0;              // [s] burn-out time since the epoch
   double sigma_s = 0.0;          // [s] 1-sigma
-  std::string method = "none";   // "log_flux_step", "track_end" or "none"
+  // "subframe_flux", "log_flux_step", "track_end" or "none"
+  std::string method = "none";
   double drop_log10 = 0.0;       // [decades] fitted drop (log_flux_step)
   double level_before_log10_e = 0.0;  // fitted log10 flux [log10 e-] before
   double level_after_log10_e = 0.0;   // and after

@@ -21,6 +21,7 @@
 #include "core/prefetch.h"
 #include "core/vector_clones.h"
 #include "detect/float_block.h"
+#include "detect/plume_fit.h"
 #include "detect/psf_model.h"
 
 #if IRTRACK_X86_INTRINSICS
@@ -1212,6 +1213,7 @@ void DetectOptions::Validate() const {
   CheckRange("extended_chi2_per_dof", extended_chi2_per_dof, 1.0, 1e9);
   CheckRange("extended_width_ratio", extended_width_ratio, 1.0, 100.0);
   CheckRange("footprint_sigma_floor_px", footprint_sigma_floor_px, 0.0, 100.0);
+  plume.Validate();
   CheckRange("sharp_reject_sigma", sharp_reject_sigma, 0.0, 1e6);
   CheckRange("max_sources_per_frame", max_sources_per_frame, 1, 100000);
   CheckRange("max_component_extent_px", max_component_extent_px, 4, 100000);
@@ -1950,29 +1952,8 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
   if (maybe_extended) {
     // Intensity centroid and rms width of the component's footprint.
     const int margin = static_cast<int>(std::ceil(kExtendedMarginSigma * sigma));
-    int bx0 = peak.x, by0 = peak.y, bx1 = peak.x, by1 = peak.y;
-    // Grow a box over the connected mask pixels around the peak.
-    for (bool grew = true; grew;) {
-      grew = false;
-      auto any_in_row = [&](int y, int xa, int xb) {
-        for (int x = xa; x <= xb; ++x)
-          if (mask_(y, x)) return true;
-        return false;
-      };
-      auto any_in_col = [&](int x, int ya, int yb) {
-        for (int y = ya; y <= yb; ++y)
-          if (mask_(y, x)) return true;
-        return false;
-      };
-      if (by0 > 0 && any_in_row(by0 - 1, bx0, bx1)) { --by0; grew = true; }
-      if (by1 < mask_.rows - 1 && any_in_row(by1 + 1, bx0, bx1)) { ++by1; grew = true; }
-      if (bx0 > 0 && any_in_col(bx0 - 1, by0, by1)) { --bx0; grew = true; }
-      if (bx1 < mask_.cols - 1 && any_in_col(bx1 + 1, by0, by1)) { ++bx1; grew = true; }
-    }
-    bx0 = std::max(0, bx0 - margin);
-    by0 = std::max(0, by0 - margin);
-    bx1 = std::min(frame.cols - 1, bx1 + margin);
-    by1 = std::min(frame.rows - 1, by1 + margin);
+    const cv::Rect box = FootprintBox(mask_, peak.x, peak.y, margin);
+    const int bx0 = box.x, by0 = box.y, bx1 = box.x + box.width - 1, by1 = box.y + box.height - 1;
     double s = 0.0, su = 0.0, sv = 0.0;
     for (int y = by0; y <= by1; ++y) {
       for (int x = bx0; x <= bx1; ++x) {
@@ -2014,6 +1995,12 @@ bool CentroidDetector::Measure(const cv::Mat1w& frame, const FrameInfo& info, co
         detection->snr = s / std::sqrt(var_flux);
         detection->flags = flags;
         if (!wide && !(flags & kFlagSaturated)) use_windowed_centroid();
+        // The plume model's centroid replaces the footprint's (its
+        // saturated core and clipped wings modelled, detect/plume_fit.h).
+        if (options_.plume_fit && ((flags & kFlagSaturated) || wide)) {
+          MeasurePlume(frame, mesh_, box, gain, info.saturation_dn, noise_e, sigma, options_.plume,
+                       detection);
+        }
         return detection->snr >= options_.min_snr;
       }
     } else if (!fit.usable) {

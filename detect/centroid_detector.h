@@ -40,7 +40,11 @@
 //     source much wider than the PSF (a boost-phase plume: bad chi2 and a
 //     footprint rms width above extended_width_ratio * sigma) gets the
 //     background-subtracted intensity centroid of its footprint instead,
-//     flagged extended. A compact source that the point model still does
+//     flagged extended. A saturated one is then
+//     measured with a plume model (detect/plume_fit.h: an exponential line
+//     source convolved with a Gaussian, the saturated core censored); its
+//     intensity centroid, flux and inflated covariance replace the
+//     footprint's (flag kFlagPlumeFit) when the fit is usable. A compact source that the point model still does
 //     not fit (chi2 per dof beyond shape_chi2_sigma of its spread: the
 //     plume fading after burn-out, an unresolved pair) is flagged
 //     kFlagShapeMismatch and its covariance is scaled by the reduced chi2
@@ -69,6 +73,7 @@
 
 #include "core/detection.h"
 #include "detect/background.h"
+#include "detect/plume_fit.h"
 #include "detect/psf_fit.h"
 
 namespace irtrack::detect {
@@ -131,6 +136,11 @@ struct DetectOptions {
   // Added in quadrature to the noise-only covariance of a footprint
   // (extended or saturated) centroid: its systematic error [px].
   double footprint_sigma_floor_px = 0.3;
+  // An extended or saturated source is measured with the plume model
+  // (detect/plume_fit.h: its intensity centroid, the saturated core
+  // censored); the footprint's centroid stays when that fit fails.
+  bool plume_fit = true;
+  PlumeMeasureOptions plume;
   // A PSF fit whose chi2 per degree of freedom exceeds 1 by more than this
   // many of its standard deviations sqrt(2 / dof) is flagged
   // kFlagShapeMismatch and its covariance grown (0: off).

@@ -137,7 +137,9 @@ CameraDetectSummary RunCamera(const std::vector<FrameFile>& files, const CameraD
     summary.detections += static_cast<long long>(f.detections.size());
   }
   const std::vector<Track> tracks = tracker.Tracks();
-  summary.burnout = EstimateBurnout(tracks, options.burnout);
+  BurnoutOptions burnout = options.burnout;
+  if (!(burnout.integration_time_s > 0.0)) burnout.integration_time_s = camera.integration_time_s;
+  summary.burnout = EstimateBurnout(tracks, burnout);
   summary.frames = static_cast<long long>(frames.size());
   summary.tracks = static_cast<long long>(tracks.size());
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -214,6 +216,7 @@ CameraDescription ParseCameraDescription(const ConfigReader& c) {
     cam.psf_sigma_px = sensor->Number("psf_sigma_px", 1e-3, 100.0);
     cam.gain_e_per_dn = sensor->Number("gain_e_per_dn", 1e-6, 1e6);
     cam.read_noise_e = sensor->NumberOr("read_noise_e", 0.0, 0.0, 1e6);
+    cam.integration_time_s = sensor->NumberOr("integration_time_s", 0.0, 0.0, 1e4);
     const double bias = sensor->NumberOr("bias_dn", 0.0, 0.0, 65535.0);
     const int bits = static_cast<int>(sensor->IntegerOr("adc_bits", 16, 1, 16));
     const double full_well = sensor->NumberOr("full_well_e", 0.0, 0.0, 1e12);
@@ -238,6 +241,7 @@ CameraDescription LoadCameraYaml(const fs::path& camera_yaml) {
   cam.gain_e_per_dn = c.NumberOr("gain_e_per_dn", 0.0, 0.0, 1e6);
   cam.read_noise_e = c.NumberOr("read_noise_e", 0.0, 0.0, 1e6);
   cam.saturation_dn = c.NumberOr("saturation_dn", 65535.0, 1.0, 65535.0);
+  cam.integration_time_s = c.NumberOr("integration_time_s", 0.0, 0.0, 1e4);
   c.RejectUnknownKeys();
   return cam;
 }
@@ -388,14 +392,15 @@ std::string BurnoutYaml(const std::string& camera_id, const BurnoutEstimate& b) 
   out << YAML::Key << "camera_id" << YAML::Value << camera_id;
   out << YAML::Key << "found" << YAML::Value << b.found;
   out << YAML::Key << "method" << YAML::Value << b.method;
-  out << YAML::Comment("log_flux_step: step fit of log10 flux; track_end: end of the target's "
+  out << YAML::Comment("subframe_flux: the step timed inside the frames from their fluxes; "
+                       "log_flux_step: step fit of log10 flux; track_end: end of the target's "
                        "track (a bound); none: no estimate");
   if (b.found) {
     out << YAML::Key << "t_s" << YAML::Value << b.t_s;
     out << YAML::Key << "sigma_s" << YAML::Value << b.sigma_s;
     out << YAML::Key << "last_bright_frame" << YAML::Value << b.last_bright_frame;
     out << YAML::Key << "first_dim_frame" << YAML::Value << b.first_dim_frame;
-    if (b.method == "log_flux_step") {
+    if (b.method == "log_flux_step" || b.method == "subframe_flux") {
       out << YAML::Key << "drop_log10" << YAML::Value << b.drop_log10;
       out << YAML::Key << "level_before_log10_e" << YAML::Value << b.level_before_log10_e;
       out << YAML::Key << "level_after_log10_e" << YAML::Value << b.level_after_log10_e;
@@ -468,7 +473,7 @@ BurnoutEstimate ReadBurnoutYaml(const fs::path& path) {
   c.String("camera_id");
   BurnoutEstimate b;
   b.found = c.Bool("found");
-  b.method = c.Choice("method", {"log_flux_step", "track_end", "none"});
+  b.method = c.Choice("method", {"subframe_flux", "log_flux_step", "track_end", "none"});
   if (b.found) {
     b.t_s = c.Number("t_s", -kMaxTimeS, kMaxTimeS);
     b.sigma_s = c.Number("sigma_s", 0.0, kMaxTimeS);

@@ -45,6 +45,7 @@ struct CameraDescription {
   double gain_e_per_dn = 0.0;   // [e-/DN]; 0 = unknown
   double read_noise_e = 0.0;    // [e-]; 0 = unknown (the detector measures noise)
   double saturation_dn = 65535; // [DN] a pixel at or above is saturated
+  double integration_time_s = 0.0;  // [s] exposure of a frame; 0 = unknown
   bool has_sensor = false;      // the renderer's sensor block was present
   // The camera's pose and pinhole intrinsics (cameras.yaml position_ecef_m,
   // cam_from_ecef, fx_px, fy_px, cx_px, cy_px), when all are given: a
@@ -72,7 +73,7 @@ CameraDescription ParseCameraDescription(const ConfigReader& entry);
 // A small YAML for frames from elsewhere: top-level keys schema_version: 1,
 // id (optional, default "camera"), width_px, height_px, frame_rate_hz,
 // first_frame_s (default 0), psf_sigma_px, and optional gain_e_per_dn,
-// read_noise_e, saturation_dn. Unknown keys are errors.
+// read_noise_e, saturation_dn, integration_time_s. Unknown keys are errors.
 CameraDescription LoadCameraYaml(const std::filesystem::path& camera_yaml);
 
 // The FrameInfo of one frame (time from the FITS header when given).

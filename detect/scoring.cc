@@ -110,6 +110,39 @@ class StatsAccumulator {
   double su_ = 0, sv_ = 0, suu_ = 0, svv_ = 0, crlb_ = 0, nees_ = 0;
 };
 
+// The truth's burn-out in the frame clock of a camera: the emission time
+// of truth/events.yaml plus the light time <camera>/track.csv gives at the
+// frame nearest to it. NaN when either file or the event is missing.
+double ExactBurnoutFrameTime(const fs::path& dataset_dir, const std::string& camera_id) {
+  constexpr double kSpeedOfLightMps = 299792458.0;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::error_code ec;
+  const fs::path events = dataset_dir / "truth" / "events.yaml";
+  const fs::path track = dataset_dir / camera_id / "track.csv";
+  if (!fs::is_regular_file(events, ec) || !fs::is_regular_file(track, ec)) return nan;
+  double t_bo = nan;
+  try {
+    const YAML::Node burnout = YAML::LoadFile(events.string())["events"]["burnout"];
+    if (!burnout || !burnout["t_s"]) return nan;
+    t_bo = burnout["t_s"].as<double>();
+  } catch (const YAML::Exception&) {
+    return nan;
+  }
+  const CsvTable t = CsvTable::Read(track);
+  const size_t c_t = t.Column("t_s"), c_range = t.Column("range_m");
+  double best = std::numeric_limits<double>::infinity(), light_s = nan;
+  for (size_t r = 0; r < t.rows(); ++r) {
+    const double range = t.Number(r, c_range, true);
+    if (!std::isfinite(range)) continue;
+    const double d = std::fabs(t.Number(r, c_t) - range / kSpeedOfLightMps - t_bo);
+    if (d < best) {
+      best = d;
+      light_s = range / kSpeedOfLightMps;
+    }
+  }
+  return t_bo + light_s;
+}
+
 CameraScore ScoreCamera(const fs::path& dataset_dir, const CameraDescription& camera,
                         const ScoreOptions& options) {
   const fs::path dir = dataset_dir / camera.id;
@@ -144,6 +177,30 @@ CameraScore ScoreCamera(const fs::path& dataset_dir, const CameraDescription& ca
   for (size_t i = 0; i < detections.size(); ++i) by_frame[detections[i].frame_index].push_back(i);
   std::map<long long, const TruthRow*> truth_by_frame;
   for (const TruthRow& row : truth) truth_by_frame[row.frame] = &row;
+
+  // Burn-out: the truth's cut-off in the frame clock when the dataset has
+  // truth/events.yaml and track.csv, else the first frame whose phase is
+  // not boost, after a boost frame.
+  for (size_t i = 1; i < all_truth.size(); ++i) {
+    if (all_truth[i - 1].phase == "boost" && all_truth[i].phase != "boost") {
+      score.burnout_truth_known = true;
+      score.burnout_truth_s = all_truth[i].t_s;
+      break;
+    }
+  }
+  const double exact_burnout_s = ExactBurnoutFrameTime(dataset_dir, camera.id);
+  if (std::isfinite(exact_burnout_s)) {
+    score.burnout_truth_known = true;
+    score.burnout_truth_exact = true;
+    score.burnout_truth_s = exact_burnout_s;
+  }
+  auto in_tail = [&](double t_s) {
+    return score.burnout_truth_known && t_s > score.burnout_truth_s &&
+           t_s <= score.burnout_truth_s + options.tail_window_s;
+  };
+  StatsAccumulator plume_boost, plume_tail;
+  double nu2 = 0.0, nv2 = 0.0;
+  long long n_normalized = 0;
 
   const size_t bins = options.snr_bin_edges.size();
   std::vector<StatsAccumulator> bin_stats(bins);
@@ -211,6 +268,18 @@ CameraScore ScoreCamera(const fs::path& dataset_dir, const CameraDescription& ca
       point.Add(error, d.pixel_covariance, crlb_var);
     }
     phase_stats[row.phase].Add(error, d.pixel_covariance, crlb_var);
+    if (row.phase == "boost") {
+      plume_boost.Add(error, d.pixel_covariance, 0.0);
+      score.plume.plume_fit += (d.flags & kFlagPlumeFit) != 0;
+      score.plume.saturated += (d.flags & kFlagSaturated) != 0;
+      if (d.pixel_covariance(0, 0) > 0.0 && d.pixel_covariance(1, 1) > 0.0) {
+        nu2 += error.x() * error.x() / d.pixel_covariance(0, 0);
+        nv2 += error.y() * error.y() / d.pixel_covariance(1, 1);
+        ++n_normalized;
+      }
+    } else if (in_tail(row.t_s)) {
+      plume_tail.Add(error, d.pixel_covariance, 0.0);
+    }
     bin_stats[bin].Add(error, d.pixel_covariance, crlb_var);
   }
   score.false_alarms = static_cast<long long>(std::count(matched.begin(), matched.end(), 0));
@@ -223,6 +292,12 @@ CameraScore ScoreCamera(const fs::path& dataset_dir, const CameraDescription& ca
   score.pd_outside_limb_band =
       outside > 0 ? double(score.detected - score.detected_in_limb_band) / outside : 0.0;
   score.centroid = all.Result();
+  score.plume.boost = plume_boost.Result();
+  score.plume.tail = plume_tail.Result();
+  if (n_normalized > 0) {
+    score.plume.normalized_rms_u = std::sqrt(nu2 / n_normalized);
+    score.plume.normalized_rms_v = std::sqrt(nv2 / n_normalized);
+  }
   score.point_centroid = point.Result();
   for (auto& [name, phase] : phases) {
     phase.pd = phase.visible > 0 ? double(phase.detected) / phase.visible : 0.0;
@@ -254,6 +329,9 @@ CameraScore ScoreCamera(const fs::path& dataset_dir, const CameraDescription& ca
       for (const Detection& d : track.detections) {
         const auto it = truth_index.find(d.frame_index);
         if (it != truth_index.end()) covered[it->second] = 1;
+        if (in_tail(d.t_s)) {
+          score.plume.tail_tracked_s = std::max(score.plume.tail_tracked_s, d.t_s - score.burnout_truth_s);
+        }
       }
     } else {
       ++score.false_tracks;
@@ -263,14 +341,6 @@ CameraScore ScoreCamera(const fs::path& dataset_dir, const CameraDescription& ca
   for (size_t i = 0; i < truth.size(); ++i) covered_visible += (covered[i] && truth[i].visible);
   score.track_coverage = score.visible > 0 ? double(covered_visible) / score.visible : 0.0;
 
-  // Burn-out: the first frame whose phase is not boost, after a boost frame.
-  for (size_t i = 1; i < all_truth.size(); ++i) {
-    if (all_truth[i - 1].phase == "boost" && all_truth[i].phase != "boost") {
-      score.burnout_truth_known = true;
-      score.burnout_truth_s = all_truth[i].t_s;
-      break;
-    }
-  }
   if (fs::is_regular_file(dir / "burnout.yaml", ec)) {
     score.burnout = ReadBurnoutYaml(dir / "burnout.yaml");
   }
@@ -388,8 +458,25 @@ std::string ScoreReportYaml(const std::vector<CameraScore>& scores, const ScoreO
     out << YAML::Key << "false" << YAML::Value << s.false_tracks;
     out << YAML::Key << "coverage_of_visible_frames" << YAML::Value << s.track_coverage;
     out << YAML::EndMap;
+    out << YAML::Key << "plume" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "boost_centroid" << YAML::Value;
+    EmitStats(out, s.plume.boost);
+    out << YAML::Key << "boost_normalized_rms_u" << YAML::Value << s.plume.normalized_rms_u;
+    out << YAML::Key << "boost_normalized_rms_v" << YAML::Value << s.plume.normalized_rms_v;
+    out << YAML::Key << "boost_plume_fit" << YAML::Value << s.plume.plume_fit;
+    out << YAML::Key << "boost_saturated" << YAML::Value << s.plume.saturated;
+    out << YAML::Key << "tail_window_s" << YAML::Value << options.tail_window_s;
+    out << YAML::Key << "tail_centroid" << YAML::Value;
+    EmitStats(out, s.plume.tail);
+    out << YAML::Key << "tail_tracked_s" << YAML::Value << s.plume.tail_tracked_s;
+    if (s.burnout_truth_known && s.burnout.found) {
+      out << YAML::Key << "burnout_error_s" << YAML::Value << s.burnout_error_s;
+      out << YAML::Key << "burnout_sigma_s" << YAML::Value << s.burnout.sigma_s;
+    }
+    out << YAML::EndMap;
     out << YAML::Key << "burnout" << YAML::Value << YAML::BeginMap;
     out << YAML::Key << "truth_known" << YAML::Value << s.burnout_truth_known;
+    out << YAML::Key << "truth_exact" << YAML::Value << s.burnout_truth_exact;
     if (s.burnout_truth_known) out << YAML::Key << "truth_t_s" << YAML::Value << s.burnout_truth_s;
     out << YAML::Key << "found" << YAML::Value << s.burnout.found;
     out << YAML::Key << "method" << YAML::Value << s.burnout.method;
@@ -433,6 +520,23 @@ std::string ScoreTable(const std::vector<CameraScore>& scores) {
   out << "(Pd over all visible frames; limb: visible frames in the Earth's limb band the "
          "detector excludes; centroid columns: point-source detections; tracks: "
          "true/confirmed; burnout: estimate - truth)\n";
+  for (const CameraScore& s : scores) {
+    if (s.plume.boost.count == 0 && !s.burnout.found) continue;
+    char note[256];
+    std::snprintf(note, sizeof(note),
+                  "%s plume: boost %lld frames (%lld model-fitted), rms u %.4f v %.4f px, "
+                  "normalized rms u %.2f v %.2f; tail tracked %.1f s",
+                  s.camera_id.c_str(), s.plume.boost.count, s.plume.plume_fit, s.plume.boost.rms_u_px,
+                  s.plume.boost.rms_v_px, s.plume.normalized_rms_u, s.plume.normalized_rms_v,
+                  s.plume.tail_tracked_s);
+    out << note;
+    if (s.burnout_truth_known && s.burnout.found) {
+      std::snprintf(note, sizeof(note), "; burn-out %+.4f s (sigma %.4f, %s)", s.burnout_error_s,
+                    s.burnout.sigma_s, s.burnout.method.c_str());
+      out << note;
+    }
+    out << "\n";
+  }
   for (const CameraScore& s : scores) {
     if (s.visible_in_limb_band == 0) continue;
     char note[160];

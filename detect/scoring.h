@@ -45,6 +45,8 @@ struct ScoreOptions {
   int limb_exclusion_px = DetectOptions{}.limb_exclusion_px;
   // Edges of the truth peak_snr bins; the last bin is open.
   std::vector<double> snr_bin_edges = {0.0, 5.0, 8.0, 10.0, 20.0, 50.0, 100.0};
+  // [s] after the burn-out, the window of the plume's tail-off (PlumeScore::tail).
+  double tail_window_s = 10.0;
 
   void Validate() const;
 };
@@ -78,6 +80,19 @@ struct PhaseScore {
   CentroidStats centroid;
 };
 
+// The boost plume (issue 25): matched detections of the frames whose truth
+// phase is boost, and of the plume's tail-off after cut-off.
+struct PlumeScore {
+  CentroidStats boost;            // every matched boost frame
+  double normalized_rms_u = 0.0;  // sqrt(mean((e_u / sigma_u)^2)) over the boost frames
+  double normalized_rms_v = 0.0;
+  long long plume_fit = 0;        // of them, measured by the plume model (kFlagPlumeFit)
+  long long saturated = 0;        // of them, with saturated pixels
+  CentroidStats tail;             // matched frames within tail_window_s after the burn-out
+  // Time from the burn-out to the last tail frame a true track holds [s].
+  double tail_tracked_s = 0.0;
+};
+
 struct CameraScore {
   std::string camera_id;
   long long frames = 0;            // frames scored: in the truth and with a frame file
@@ -102,6 +117,12 @@ struct CameraScore {
   double track_coverage = 0.0;     // visible frames covered by true tracks
   bool burnout_truth_known = false;
   double burnout_truth_s = 0.0;
+  // The truth's cut-off in the frame clock: the emission-time burn-out
+  // (truth/ events) plus the light time of the frames around it (NaN when
+  // the dataset has neither); else burnout_truth_s is the time of the
+  // first non-boost frame (to a frame period).
+  bool burnout_truth_exact = false;
+  PlumeScore plume;
   BurnoutEstimate burnout;
   double burnout_error_s = 0.0;
   double burnout_error_frames = 0.0;

@@ -30,3 +30,5 @@ irtrack_add_test(NAME detect/dataset_io_test
   SRCS dataset_io_test.cc DEPS irtrack_detect irtrack_detect_testing)
 irtrack_add_test(NAME detect/scoring_test
   SRCS scoring_test.cc DEPS irtrack_detect irtrack_detect_testing)
+irtrack_add_test(NAME detect/plume_fit_test
+  SRCS plume_fit_test.cc DEPS irtrack_detect irtrack_detect_testing)

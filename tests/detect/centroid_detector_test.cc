@@ -771,15 +771,26 @@ TEST(CentroidDetector, Issue4PlumeDecayIsFlaggedWithAnHonestCovariance) {
       spec.sources.push_back({body.x() - 0.8 * 0.5 * k, body.y() + 0.6 * 0.5 * k,
                               plume_fraction * body_flux * std::exp(-0.5 * k) / tail});
     }
+    double s = 0.0;
+    Eigen::Vector2d moment = Eigen::Vector2d::Zero();
+    for (const auto& source : spec.sources) {
+      s += source.flux_e;
+      moment += source.flux_e * Eigen::Vector2d(source.u_px, source.v_px);
+    }
     const auto dets = DetectCentroids(RenderSyntheticFrame(spec, rng), InfoFor(spec), {});
     const Detection* d = Nearest(dets, body, 3.0);
     ASSERT_NE(d, nullptr) << plume_fraction;
     EXPECT_TRUE(d->flags & (kFlagShapeMismatch | kFlagExtended)) << plume_fraction;
-    const Eigen::Vector2d e = d->pixel - body;
+    // A plume-model fit (issue 25) reports the intensity centroid, the
+    // truth's centroid_px; a PSF fit the body, pulled towards the plume.
+    // This plume starts half a step behind the body (not the model's
+    // profile): 4 sigma (nees 16) allow for that misfit.
+    const bool plume_fit = d->flags & kFlagPlumeFit;
+    const Eigen::Vector2d e = d->pixel - (plume_fit ? Eigen::Vector2d(moment / s) : body);
     const double nees = e.dot(d->pixel_covariance.inverse() * e);
     std::printf("plume %.1f of the body: offset %.3f px, flags %u, nees %.2f\n", plume_fraction,
                 e.norm(), d->flags, nees);
-    EXPECT_LT(nees, 9.0) << "offset " << e.transpose() << " px, sigma "
+    EXPECT_LT(nees, plume_fit ? 16.0 : 9.0) << "offset " << e.transpose() << " px, sigma "
                          << d->pixel_covariance.diagonal().cwiseSqrt().transpose();
   }
 }
