@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 std::optional<CameraBurnout> ReadBurnoutYaml(const fs::path& path) {
   const detect::BurnoutEstimate b = detect::ReadBurnoutYaml(path);
   if (!b.found) return std::nullopt;
-  return CameraBurnout{{b.t_s, b.sigma_s}, b.method == "log_flux_step"};
+  return CameraBurnout{{b.t_s, b.sigma_s}, b.method == "log_flux_step" || b.method == "subframe_flux"};
 }
 
 estimate::BurnoutEstimate CombineBurnouts(const std::vector<CameraBurnout>& per_camera) {

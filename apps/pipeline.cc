@@ -183,7 +183,8 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
     outcome.tracks = tracker.Tracks();
     outcome.burnout = detect::EstimateBurnout(outcome.tracks, burnout_options);
     if (outcome.burnout.found) {
-      burnouts.push_back({{outcome.burnout.t_s, outcome.burnout.sigma_s}, outcome.burnout.method == "log_flux_step"});
+      const bool drop = outcome.burnout.method == "log_flux_step" || outcome.burnout.method == "subframe_flux";
+      burnouts.push_back({{outcome.burnout.t_s, outcome.burnout.sigma_s}, drop});
     }
     for (const Track& t : outcome.tracks) all_tracks.push_back(t);
     run.per_camera.push_back(std::move(outcome));

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "core/error.h"
 #include "core/units.h"
 #include "core/version.h"
 
@@ -30,8 +31,13 @@ BoostRunResult RunBoostEstimation(const std::vector<Track>& tracks,
   std::vector<double> shares, body_flux;
   const std::vector<Observation> observations =
       SelectBoostObservations(tracks, cameras, burnout.t_s, config.boost, &shares, &body_flux);
-  result.estimate = EstimateBoost(observations, shares, cameras, MakeLosOptions(config, scenario),
-                                  MakeDynamics(config, scenario), burnout.t_s, burnout.sigma_s, config.boost);
+  // A numerical dead end is a failed estimate, not a failed run.
+  try {
+    result.estimate = EstimateBoost(observations, shares, cameras, MakeLosOptions(config, scenario),
+                                    MakeDynamics(config, scenario), burnout.t_s, burnout.sigma_s, config.boost);
+  } catch (const RuntimeFailure& e) {
+    result.estimate.summary.failure = e.what();
+  }
   result.estimate.body_flux_e = body_flux;
   result.run_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;
