@@ -181,7 +181,13 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
       for (const Detection& det : d) run.detections[c].push_back(det);
     }
     outcome.tracks = tracker.Tracks();
-    outcome.burnout = detect::EstimateBurnout(outcome.tracks, burnout_options);
+    // The cut-off timed inside its frame needs the exposure (as irtrack
+    // detect takes it from cameras.yaml).
+    detect::BurnoutOptions camera_burnout = burnout_options;
+    if (!(camera_burnout.integration_time_s > 0.0)) {
+      camera_burnout.integration_time_s = descriptions[c].integration_time_s;
+    }
+    outcome.burnout = detect::EstimateBurnout(outcome.tracks, camera_burnout);
     if (outcome.burnout.found) {
       const bool drop = outcome.burnout.method == "log_flux_step" || outcome.burnout.method == "subframe_flux";
       burnouts.push_back({{outcome.burnout.t_s, outcome.burnout.sigma_s}, drop});

@@ -11,11 +11,11 @@ find_program(IRTRACK_CHROMIUM NAMES chromium chromium-browser google-chrome)
 if(IRTRACK_CHROMIUM)
   # A run of the smoke scenario (~20 s on 2 cores), then its report. Smoke
   # has 2 cameras and 2 methods: 3 trajectory + 2 x 2 camera + 2 x 2 error
-  # plots + 1 impact plot.
+  # plots + 1 impact plot + 2 boost-fit plots (map, launch point).
   add_test(NAME report/run_report_in_chromium
     COMMAND ${CMAKE_COMMAND} -DIRTRACK=$<TARGET_FILE:irtrack> -DCHROMIUM=${IRTRACK_CHROMIUM}
             -DSCENARIO=${PROJECT_SOURCE_DIR}/data/scenarios/smoke.yaml
-            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/run_report_in_chromium -DEXPECTED_IMAGES=12
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/run_report_in_chromium -DEXPECTED_IMAGES=14
             -P ${CMAKE_CURRENT_SOURCE_DIR}/report_in_chromium.cmake)
   set_tests_properties(report/run_report_in_chromium PROPERTIES LABELS e2e TIMEOUT 1200)
   # A fake campaign (CSV written by the script): one varied key, so 1 impact
