@@ -19,6 +19,20 @@ std::string Cell(double value, int decimals) {
   return buffer;
 }
 
+// The predicted impact against the truth's: miss, time, Mahalanobis
+// distance in the predicted ground covariance, the 90 % test.
+void SetImpactErrors(const ImpactPrediction& p, const sim::FlightEvent& impact, Report* r) {
+  const sim::Geodetic true_impact = sim::GeodeticFromEcef(impact.state.position_ecef);
+  r->predicted_lat_deg = RadToDeg(p.geodetic.latitude_rad);
+  r->predicted_lon_deg = RadToDeg(p.geodetic.longitude_rad);
+  r->impact_error_km = sim::GeodesicInverse(p.geodetic, true_impact).distance_m / 1e3;
+  r->impact_time_error_s = p.t_s - impact.state.t_s;
+  const Eigen::Vector2d offset = EastNorthOffset(p.geodetic, impact.state.position_ecef);
+  r->impact_mahalanobis2 = offset.dot(p.covariance_en.ldlt().solve(offset));
+  r->inside_90 = r->impact_mahalanobis2 <= ChiSquareQuantile(2.0, 0.9);
+  r->ellipse = p.ellipse;
+}
+
 }  // namespace
 
 Report MakeReport(const sim::TruthTrajectory& truth, const EstimationResult& result,
@@ -90,15 +104,7 @@ Report MakeReport(const sim::TruthTrajectory& truth, const EstimationResult& res
   r.nees = e.dot(result.estimate.covariance.ldlt().solve(e));
   const Eigen::Matrix<double, 6, 6> white = result.estimate.white_covariance.topLeftCorner<6, 6>();
   r.nees_white = white.isZero() ? r.nees : e.dot(white.ldlt().solve(e));
-  const ImpactPrediction& p = result.impact;
-  r.predicted_lat_deg = RadToDeg(p.geodetic.latitude_rad);
-  r.predicted_lon_deg = RadToDeg(p.geodetic.longitude_rad);
-  r.impact_error_km = sim::GeodesicInverse(p.geodetic, true_impact).distance_m / 1e3;
-  r.impact_time_error_s = p.t_s - impact.state.t_s;
-  const Eigen::Vector2d offset = EastNorthOffset(p.geodetic, impact.state.position_ecef);
-  r.impact_mahalanobis2 = offset.dot(p.covariance_en.ldlt().solve(offset));
-  r.inside_90 = r.impact_mahalanobis2 <= ChiSquareQuantile(2.0, 0.9);
-  r.ellipse = p.ellipse;
+  SetImpactErrors(result.impact, impact, &r);
   return r;
 }
 
@@ -143,15 +149,7 @@ Report MakeBoostReport(const sim::TruthTrajectory& truth, const BoostRunResult& 
   const Eigen::Vector2d pad_offset = EastNorthOffset(e.launch, launch.state.position_ecef);
   r.launch_mahalanobis2 = pad_offset.dot(e.launch_covariance_en.ldlt().solve(pad_offset));
   r.launch_cep50_m = e.launch_ellipse.cep50_m;
-  const ImpactPrediction& p = e.impact;
-  r.predicted_lat_deg = RadToDeg(p.geodetic.latitude_rad);
-  r.predicted_lon_deg = RadToDeg(p.geodetic.longitude_rad);
-  r.impact_error_km = sim::GeodesicInverse(p.geodetic, true_impact).distance_m / 1e3;
-  r.impact_time_error_s = p.t_s - impact.state.t_s;
-  const Eigen::Vector2d offset = EastNorthOffset(p.geodetic, impact.state.position_ecef);
-  r.impact_mahalanobis2 = offset.dot(p.covariance_en.ldlt().solve(offset));
-  r.inside_90 = r.impact_mahalanobis2 <= ChiSquareQuantile(2.0, 0.9);
-  r.ellipse = p.ellipse;
+  SetImpactErrors(e.impact, impact, &r);
   r.crlb_cep50_km = e.crlb_impact_ellipse.cep50_m / 1e3;
   r.crlb_cep90_km = e.crlb_impact_ellipse.cep90_m / 1e3;
   return r;
