@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/statistics.h"
 #include "core/units.h"
 #include "estimate/measurement_model.h"
 
@@ -441,121 +442,6 @@ BoostMatrix SymmetricInverse(const BoostMatrix& h, double* reciprocal_condition)
 
 }  // namespace
 
-std::vector<Observation> SelectBoostObservations(const std::vector<Track>& tracks,
-                                                 const std::vector<sim::SatelliteCamera>& cameras,
-                                                 double burnout_time_s, const BoostOptions& options,
-                                                 std::vector<double>* plume_share,
-                                                 std::vector<double>* body_flux_e) {
-  // The track to 5 s past the detector's burn-out; cut below at the drop
-  // found in the fluxes + tail_s.
-  std::vector<Observation> observations =
-      SelectObservations(tracks, cameras, -1e300, burnout_time_s + options.tail_s + 5.0);
-  const std::vector<Observation> body = SelectObservations(
-      tracks, cameras, burnout_time_s + options.body_flux_begin_s, burnout_time_s + options.body_flux_end_s);
-  std::vector<double> flux(cameras.size(), 0.0);
-  for (size_t c = 0; c < cameras.size(); ++c) {
-    std::vector<double> f;
-    for (const Observation& o : body) {
-      if (o.camera_index == static_cast<int>(c) && o.flux_e > 0.0) f.push_back(o.flux_e);
-    }
-    // A body seen for at least ten frames; fewer is no steady level.
-    if (f.size() >= 10) {
-      std::nth_element(f.begin(), f.begin() + static_cast<std::ptrdiff_t>(f.size() / 2), f.end());
-      flux[c] = f[f.size() / 2];
-    }
-  }
-  // After the cut-off the plume fades exponentially; its flux, extrapolated
-  // from the first second after the drop (where it outshines anything
-  // else), gives each later detection's plume share: a body heated by the
-  // air or bright of its own pulls the centroid to itself as the plume fades.
-  // The fade starts where the flux leaves the boost plateau: the first
-  // detection within +-5 s of the detector's burn-out that is 10 % below
-  // the median of the 2 s before it, with the next two lower still (found
-  // here from the fluxes, so a burn-out timed late on a glowing body does
-  // not mix the body into the fit of the fade).
-  std::vector<double> drop_s(cameras.size(), burnout_time_s);
-  for (size_t c = 0; c < cameras.size(); ++c) {
-    std::vector<const Observation*> seq;
-    for (const Observation& o : observations) {
-      if (o.camera_index == static_cast<int>(c) && o.flux_e > 0.0) seq.push_back(&o);
-    }
-    for (size_t i = 0; i + 2 < seq.size(); ++i) {
-      const double t = seq[i]->t_s;
-      if (t < burnout_time_s - 5.0 || t > burnout_time_s + 5.0) continue;
-      std::vector<double> before;
-      for (size_t j = 0; j < i; ++j) {
-        if (seq[j]->t_s >= t - 2.0) before.push_back(seq[j]->flux_e);
-      }
-      if (before.size() < 5) continue;
-      std::nth_element(before.begin(), before.begin() + static_cast<std::ptrdiff_t>(before.size() / 2), before.end());
-      const double plateau = before[before.size() / 2];
-      if (seq[i]->flux_e < 0.9 * plateau && seq[i + 1]->flux_e < seq[i]->flux_e &&
-          seq[i + 2]->flux_e < seq[i + 1]->flux_e) {
-        drop_s[c] = t - 1e-6;
-        break;
-      }
-    }
-  }
-  std::vector<bool> has_decay(cameras.size(), false);
-  std::vector<double> decay_c(cameras.size(), 0.0), decay_s(cameras.size(), 0.0);
-  for (size_t c = 0; c < cameras.size(); ++c) {
-    double sw = 0, st = 0, sy = 0, stt = 0, sty = 0;
-    for (const Observation& o : observations) {
-      if (o.camera_index != static_cast<int>(c) || !(o.flux_e > 0.0)) continue;
-      const double dt = o.t_s - drop_s[c];
-      if (dt <= 0.0 || dt > options.decay_fit_s) continue;
-      const double y = std::log(o.flux_e);
-      sw += 1;
-      st += dt;
-      sy += y;
-      stt += dt * dt;
-      sty += dt * y;
-    }
-    const double det = sw * stt - st * st;
-    if (sw >= 3 && det > 0.0) {
-      decay_s[c] = (sw * sty - st * sy) / det;
-      decay_c[c] = (sy - decay_s[c] * st) / sw;
-      has_decay[c] = decay_s[c] < 0.0;
-    }
-  }
-  // The plateau: the median flux of the 5 s before the drop. Detections
-  // before it whose flux is below min_flux_fraction of it are left out:
-  // the plume still climbing through the absorbing air, its lower part
-  // hidden, its centroid pulled to the body by an amount the generic model
-  // does not know.
-  std::vector<double> plateau(cameras.size(), 0.0);
-  for (size_t c = 0; c < cameras.size(); ++c) {
-    std::vector<double> f;
-    for (const Observation& o : observations) {
-      if (o.camera_index == static_cast<int>(c) && o.flux_e > 0.0 && o.t_s < drop_s[c] && o.t_s >= drop_s[c] - 5.0) {
-        f.push_back(o.flux_e);
-      }
-    }
-    if (!f.empty()) {
-      std::nth_element(f.begin(), f.begin() + static_cast<std::ptrdiff_t>(f.size() / 2), f.end());
-      plateau[c] = f[f.size() / 2];
-    }
-  }
-  std::vector<Observation> kept;
-  plume_share->clear();
-  for (const Observation& o : observations) {
-    const size_t c = static_cast<size_t>(o.camera_index);
-    const double dt = o.t_s - drop_s[c];
-    if (dt <= 0.0 && o.flux_e > 0.0 && o.flux_e < options.min_flux_fraction * plateau[c]) continue;
-    if (dt > options.tail_s) continue;
-    // During boost the plume outshines the body (taken as dark: a body's
-    // own glow after burn-out says nothing of it before); after the drop,
-    // the extrapolated fade over the flux.
-    double share = 1.0;
-    if (dt > 0.0 && has_decay[c] && o.flux_e > 0.0) share = std::exp(decay_c[c] + decay_s[c] * dt) / o.flux_e;
-    kept.push_back(o);
-    plume_share->push_back(std::clamp(share, 0.0, 1.0));
-  }
-  observations = std::move(kept);
-  if (body_flux_e != nullptr) *body_flux_e = flux;
-  return observations;
-}
-
 bool PredictBoostPixel(const BoostModelConfig& model, const BoostVector& phi,
                        const std::vector<sim::SatelliteCamera>& cameras, const sim::LosOptions& los,
                        const std::vector<Observation>& observations, const std::vector<double>& plume_share,
@@ -597,7 +483,8 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
   const auto t_start = Clock::now();
   BoostEstimate out;
   BoostOptions options = options_in;
-  options.priors.mean[kBurnoutTime] = burnout_time_s;
+  // The burn-out prior: its mean, one light time before the detector's
+  // time, once the track is triangulated (below).
   options.priors.sigma[kBurnoutTime] = std::max(burnout_sigma_s, options.min_burnout_sigma_s);
 
   // Time order (the cache walks the flight forward).
@@ -727,8 +614,7 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
           r.push_back(std::abs(w[1]));
         }
         if (r.size() < 10) continue;
-        std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
-        const double spread = 1.4826 * r[r.size() / 2];
+        const double spread = 1.4826 * UpperMedian(r);
         if (spread > 1.0) {
           summary.camera_sigma_scale[c] = spread;
           for (Observation& o : out.observations) {
@@ -758,10 +644,10 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
     used = loose;
     char note[256];
     std::snprintf(note, sizeof(note),
-                  "; the detector's burn-out (%.3f s, target time) is %.1f sigma from the track's kinematics "
+                  "the detector's burn-out (%.3f s, target time) is %.1f sigma from the track's kinematics "
                   "(%.3f s): its prior was released to %.2f s",
                   options.priors.mean[kBurnoutTime], z, kinematic_burnout_s, loose.sigma[kBurnoutTime]);
-    summary.burnout_note = note + 2;
+    summary.burnout_note = note;
   }
   summary.iterations = iterations;
   summary.final_cost = solver_summary.final_cost;

@@ -10,17 +10,7 @@
 // detector's burn-out time and the generic priors of BoostPriors, never the
 // vehicle that flew.
 //
-// Observations: per camera, the target track up to the drop of its flux
-// + tail_s (SelectObservations), without the boost detections fainter than
-// min_flux_fraction of the plume's plateau (the plume burning through the
-// absorbing air). Each detection's plume share w (the part of its flux
-// that is plume) places the model's centroid between body and plume.
-// During boost w = 1 (the plume outshines any body). The fade starts where
-// the flux leaves the plateau; after it w = F_plume(t) / F, F_plume the
-// exponential fade fitted to the first second of fluxes after the drop and
-// extrapolated, so a body that is bright after cut-off (paper.yaml, or one
-// heated by the air after a low burn-out) pulls the tail-off centroids to
-// itself as the plume fades, and its coast is fitted as the body's.
+// Observations and their plume shares: estimate/boost_observations.h.
 //
 // Steps:
 //  1. Triangulation of the plume track (estimate/initial_guess.h, 1 s
@@ -164,14 +154,6 @@ struct BoostEstimate {
   std::vector<Eigen::Vector2d> residuals_px;  // predicted - observed
   std::vector<double> body_flux_e;             // per camera [e-] (0: dark)
 };
-
-// Which observations the boost fit takes (see the file comment) and each
-// one's plume share.
-std::vector<Observation> SelectBoostObservations(const std::vector<Track>& tracks,
-                                                 const std::vector<sim::SatelliteCamera>& cameras,
-                                                 double burnout_time_s, const BoostOptions& options,
-                                                 std::vector<double>* plume_share,
-                                                 std::vector<double>* body_flux_e = nullptr);
 
 // Fits the model. Never throws for a numerical outcome (too few
 // observations, one camera blind, no convergence): the summary's failure

@@ -11,6 +11,8 @@
 #include "core/error.h"
 #include "core/units.h"
 #include "core/version.h"
+#include "estimate/boost_observations.h"
+#include "estimate/yaml_emit.h"
 
 namespace irtrack::estimate {
 
@@ -44,22 +46,6 @@ BoostRunResult RunBoostEstimation(const std::vector<Track>& tracks,
 }
 
 namespace {
-
-void EmitRow(YAML::Emitter& out, const double* values, int n) {
-  out << YAML::Flow << YAML::BeginSeq;
-  for (int i = 0; i < n; ++i) out << values[i];
-  out << YAML::EndSeq;
-}
-
-template <typename Matrix>
-void EmitMatrix(YAML::Emitter& out, const Matrix& m) {
-  out << YAML::BeginSeq;
-  for (int i = 0; i < m.rows(); ++i) {
-    const Eigen::Matrix<double, 1, Eigen::Dynamic> row = m.row(i);
-    EmitRow(out, row.data(), static_cast<int>(row.size()));
-  }
-  out << YAML::EndSeq;
-}
 
 void EmitNames(YAML::Emitter& out, const std::vector<std::string>& names) {
   out << YAML::Flow << YAML::BeginSeq;
@@ -152,9 +138,9 @@ std::string BoostYaml(const BoostRunResult& result) {
     out << YAML::Key << "time_sigma_s" << YAML::Value << e.burnout_time_sigma_s;
     out << YAML::Key << "frame" << YAML::Value << "ECEF (WGS84)";
     out << YAML::Key << "position_m" << YAML::Value;
-    EmitRow(out, e.burnout_state.data(), 3);
+    EmitSeq(out, e.burnout_state.data(), 3);
     out << YAML::Key << "velocity_mps" << YAML::Value;
-    EmitRow(out, e.burnout_state.data() + 3, 3);
+    EmitSeq(out, e.burnout_state.data() + 3, 3);
     out << YAML::Key << "covariance_names" << YAML::Value;
     EmitNames(out, {"x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "ln_beta"});
     out << YAML::Key << "covariance" << YAML::Value;

@@ -11,28 +11,13 @@
 #include "core/error.h"
 #include "core/units.h"
 #include "core/version.h"
+#include "estimate/yaml_emit.h"
 
 namespace irtrack::estimate {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-void EmitSeq(YAML::Emitter& out, const double* values, int n) {
-  out << YAML::Flow << YAML::BeginSeq;
-  for (int i = 0; i < n; ++i) out << values[i];
-  out << YAML::EndSeq;
-}
-
-// A 7x7 matrix as 7 flow rows.
-void EmitMatrix7(YAML::Emitter& out, const Matrix7d& m) {
-  out << YAML::BeginSeq;
-  for (int i = 0; i < 7; ++i) {
-    const Eigen::Matrix<double, 1, 7> row = m.row(i);
-    EmitSeq(out, row.data(), 7);
-  }
-  out << YAML::EndSeq;
-}
 
 // `key` of `r` as a 7x7 matrix (7 rows of 7 numbers; missing is an error).
 void ReadMatrix7(const ConfigReader& r, const char* key, Matrix7d* m) {
@@ -86,12 +71,8 @@ std::string EstimateYaml(const EstimationResult& result) {
     out << YAML::Key << "velocity_mps" << YAML::Value;
     EmitSeq(out, e.state.data() + 3, 3);
     out << YAML::EndMap;
-    out << YAML::Key << "covariance" << YAML::Value << YAML::BeginSeq;
-    for (int i = 0; i < 6; ++i) {
-      const Eigen::Matrix<double, 1, 6> row = e.covariance.row(i);
-      EmitSeq(out, row.data(), 6);
-    }
-    out << YAML::EndSeq;
+    out << YAML::Key << "covariance" << YAML::Value;
+    EmitMatrix(out, e.covariance);
     // The drag factor (drag = exp(q) x the model's) and the joint 7x7
     // covariance of (state, q); q's row and column are zero when the
     // ballistic coefficient was not estimated.
@@ -106,7 +87,7 @@ std::string EstimateYaml(const EstimationResult& result) {
     }
     out << YAML::EndMap;
     out << YAML::Key << "full_covariance" << YAML::Value;
-    EmitMatrix7(out, e.full_covariance);
+    EmitMatrix(out, e.full_covariance);
     // The centroid error model the fit used (estimate/error_model.h) and,
     // for comparison, the covariance a white model would have given.
     out << YAML::Key << "error_model" << YAML::Value << YAML::BeginMap;
@@ -130,7 +111,7 @@ std::string EstimateYaml(const EstimationResult& result) {
       }
       out << YAML::EndSeq;
       out << YAML::Key << "white_covariance" << YAML::Value;
-      EmitMatrix7(out, e.white_covariance);
+      EmitMatrix(out, e.white_covariance);
     }
     out << YAML::EndMap;
     // The cameras' pose knowledge the covariance considers
@@ -155,7 +136,7 @@ std::string EstimateYaml(const EstimationResult& result) {
           << std::sqrt(std::max(0.0, e.consider_covariance.block<3, 3>(3, 3).trace() / 3.0));
       // Included in covariance, full_covariance and white_covariance already.
       out << YAML::Key << "consider_covariance" << YAML::Value;
-      EmitMatrix7(out, e.consider_covariance);
+      EmitMatrix(out, e.consider_covariance);
     }
     out << YAML::EndMap;
     const ImpactPrediction& p = result.impact;
