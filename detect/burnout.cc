@@ -33,6 +33,7 @@ void BurnoutOptions::Validate() const {
   CheckRange("min_followed_s", min_followed_s, 0.0, 1e6);
   CheckRange("knee_sigma", knee_sigma, 0.0, 1e3);
   CheckRange("knee_min_drop_log10", knee_min_drop_log10, 0.0, 10.0);
+  CheckRange("knee_window_s", knee_window_s, 0.0, 1e4);
   CheckRange("integration_time_s", integration_time_s, 0.0, 1e4);
   CheckRange("max_subframe_shift_s", max_subframe_shift_s, 0.0, 1e6);
   subframe.Validate();
@@ -80,16 +81,33 @@ BurnoutEstimate EstimateBurnoutFromSeries(const std::vector<Detection>& series,
       while (k < n - 1 && std::fabs(y[k] - m1) < std::fabs(y[k] - m2)) ++k;
       // The plume does not vanish at once: it decays over seconds. The
       // burn-out is where the flux first leaves the boost level for good:
-      // walk back from the step while samples stay below the boost band
-      // (median - max(knee_sigma * MAD scatter, knee_min_drop_log10)).
-      std::vector<double> before(y.begin(), y.begin() + k);
-      std::nth_element(before.begin(), before.begin() + before.size() / 2, before.end());
-      const double level = before[before.size() / 2];
-      for (double& b : before) b = std::fabs(b - level);
-      std::nth_element(before.begin(), before.begin() + before.size() / 2, before.end());
-      const double scatter = kMadToSigma * before[before.size() / 2];
+      // walk back from the step while each sample lies below the level just
+      // before it (the median of the samples of the knee_window_s before it)
+      // by more than the band max(knee_sigma * scatter, knee_min_drop_log10),
+      // the scatter a sample's own (robust spread of consecutive differences
+      // over sqrt 2: the boost's level drifts by decades as the plume climbs
+      // out of the absorbing air, which a global median and spread would
+      // take for scatter). A local level follows that drift; inside the
+      // decay every sample is below its predecessors' median.
+      std::vector<double> diffs;
+      for (int i = 1; i < k; ++i) diffs.push_back(std::fabs(y[i] - y[i - 1]));
+      double scatter = 0.0;
+      if (!diffs.empty()) {
+        std::nth_element(diffs.begin(), diffs.begin() + diffs.size() / 2, diffs.end());
+        scatter = kMadToSigma * diffs[diffs.size() / 2] / std::sqrt(2.0);
+      }
       const double band = std::max(options.knee_sigma * scatter, options.knee_min_drop_log10);
-      while (k > 1 && y[k - 1] < level - band) --k;
+      auto level_before = [&](int i, double* level) {
+        std::vector<double> window;
+        for (int j = i - 1; j >= 0 && s[j]->t_s >= s[i]->t_s - options.knee_window_s; --j) {
+          window.push_back(y[j]);
+        }
+        if (window.empty()) return false;
+        std::nth_element(window.begin(), window.begin() + window.size() / 2, window.end());
+        *level = window[window.size() / 2];
+        return true;
+      };
+      for (double level; k > 1 && level_before(k - 1, &level) && y[k - 1] < level - band;) --k;
       const double t_before = s[k - 1]->t_s;
       const double t_after = s[k]->t_s;
       best.found = true;

@@ -8,8 +8,10 @@
 // sum of squares wins if its drop is at least min_drop_log10 decades and each
 // side has min_samples_each_side samples. A plume decays over seconds after
 // burn-out, so the step is then moved back to the knee: the first sample of
-// the run below the boost level (its median) by more than the larger of
-// knee_sigma times the boost scatter (MAD) and knee_min_drop_log10. The
+// the run that lies below the level just before it (the median of the
+// knee_window_s before it) by more than the larger of knee_sigma times a
+// sample's scatter (robust, from consecutive differences) and
+// knee_min_drop_log10. The
 // burn-out lies between the last sample at the boost level and the first
 // below it: the estimate is the middle of that interval, its 1-sigma the
 // interval over sqrt(12) (uniform).
@@ -46,10 +48,12 @@ struct BurnoutOptions {
   double max_join_gap_s = 3.0;        // [s] gap allowed when joining two tracks
   double max_join_distance_px = 15.0; // [px]
   double min_followed_s = 20.0;       // [s] a drop the target's track goes on after
-  // The knee: the first sample of the decay below the boost level by
-  // max(knee_sigma * the boost scatter, knee_min_drop_log10).
+  // The knee: the first sample of the decay below the median of the
+  // knee_window_s before it by max(knee_sigma * a sample's scatter,
+  // knee_min_drop_log10).
   double knee_sigma = 5.0;            // [sigma of log10 flux]
   double knee_min_drop_log10 = 0.05;  // [decades]
+  double knee_window_s = 1.0;         // [s]
   // Sub-frame timing (detect/burnout_subframe.h) of a log_flux_step drop,
   // when the sensor's integration time is known (> 0; `irtrack detect`
   // takes it from cameras.yaml's sensor block): method "subframe_flux".

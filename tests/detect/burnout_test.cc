@@ -44,6 +44,47 @@ TEST(Burnout, RecoveredWithinTwoFrames) {
   }
 }
 
+// Issue 25 (paper_dark_body.yaml): the plume rises by three decades as it
+// climbs out of the absorbing air, holds its plateau, fades with a 0.5 s
+// e-folding time after the cut-off into a body heated by the air at 2 % of
+// it. The step fit splits between plateau and glow, deep in the fade; the
+// knee walks back to the cut-off frame against the local level, not the
+// boost's median (which the burn-through puts decades below the plateau:
+// the old walk stopped 2.5 s late), and the sub-frame fit times it.
+TEST(Burnout, KneeOfAFadeIntoAGlowingBodyAfterABurnThrough) {
+  constexpr double kCutS = 84.93;
+  constexpr double kExposureS = 0.05;
+  std::mt19937_64 rng(25);
+  std::normal_distribution<double> noise(0.0, 0.002);
+  std::vector<Detection> series;
+  for (int f = 370; f < 1000; ++f) {
+    Detection d;
+    d.frame_index = f;
+    d.t_s = f / kFrameRateHz;
+    // The plateau seen through the air: T = exp(-50 exp(-h / 4 km)) with
+    // h = 7.3 t^2 [m] (18 km at 50 s), a frame's flux its exposure's mean.
+    const double ts = d.t_s - 0.5 * kExposureS;
+    double flux = 0.0;
+    for (int k = 0; k < 50; ++k) {
+      const double t = ts + (k + 0.5) / 50.0 * kExposureS;
+      const double h = 7.3 * t * t;
+      const double plume = t < kCutS ? 1.0 : std::exp(-(t - kCutS) / 0.5);
+      flux += (7.4e6 * plume * std::exp(-50.0 * std::exp(-h / 4000.0)) + (t < kCutS ? 0.0 : 1.3e5)) / 50.0;
+    }
+    d.flux_e = flux * std::exp(noise(rng));
+    d.snr = 500.0;
+    d.pixel = Eigen::Vector2d(100 + 0.2 * f, 50);
+    series.push_back(d);
+  }
+  BurnoutOptions options;
+  options.integration_time_s = kExposureS;
+  const BurnoutEstimate b = EstimateBurnoutFromSeries(series, options);
+  ASSERT_TRUE(b.found);
+  EXPECT_EQ(b.method, "subframe_flux");
+  EXPECT_NEAR(b.t_s, kCutS, 0.01);
+  EXPECT_LT(b.last_bright_frame, 851);
+}
+
 TEST(Burnout, GapAtTheStepWidensTheUncertainty) {
   std::mt19937_64 rng(2);
   auto series = Signature(400, 120.0, rng);
