@@ -335,6 +335,9 @@ double PlumeModelAt(int x_px, int y_px, double cu_px, double cv_px, double au_px
 void PlumeMeasureOptions::Validate() const {
   fit.Validate();
   CheckRange("sigma_floor_px", sigma_floor_px, 0.0, 100.0);
+  CheckRange("unsaturated_sigma_floor_px", unsaturated_sigma_floor_px, 0.0, 100.0);
+  CheckRange("max_negative_point_fraction", max_negative_point_fraction, 0.0, 1e6);
+  CheckRange("negative_point_sigma_px", negative_point_sigma_px, 0.0, 100.0);
   CheckRange("min_box_half_width_px", min_box_half_width_px, 0, 1000);
   CheckRange("max_shift_px", max_shift_px, 0.0, 1e6);
 }
@@ -414,7 +417,17 @@ bool MeasurePlume(const cv::Mat1w& frame, const BackgroundMesh& mesh, const cv::
   }
   const double inflation =
       options.chi2_inflation && fit.dof > 0 ? std::max(1.0, fit.chi2 / fit.dof) : 1.0;
-  const double floor2 = options.sigma_floor_px * options.sigma_floor_px;
+  // Floors for what the chi2 does not show: the model error of a saturated
+  // fit; the larger one of a fit without a saturated pixel (the plume still
+  // in the absorbing air, whose lower part is dimmed, or fading); and the
+  // footprint's systematic allowance for a fit whose body term went
+  // negative (the line's head and the point traded flux: a shape misfit,
+  // seen 0.03-0.3 px off on the fading tail, docs/plume.md).
+  double floor = fit.saturated_px > 0 ? options.sigma_floor_px : options.unsaturated_sigma_floor_px;
+  if (fit.point_flux_e < -options.max_negative_point_fraction * fit.flux_e) {
+    floor = std::max(floor, options.negative_point_sigma_px);
+  }
+  const double floor2 = floor * floor;
   const Eigen::Vector2d fitted(fit.u_px, fit.v_px);
   detection->pixel_covariance = inflation * fit.covariance_px2 + floor2 * Eigen::Matrix2d::Identity();
   detection->pixel = fitted;

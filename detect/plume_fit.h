@@ -129,14 +129,22 @@ struct PlumeMeasureOptions {
   // (docs/plume.md), which the chi2 of a saturated fit does not show.
   bool chi2_inflation = true;
   double sigma_floor_px = 0.0;  // [px]
-  // Also measure extended sources without a saturated pixel (the fading
-  // tail). Off: there the point term and the line's head share the flux
-  // and a plume whose profile is not the model's gets a centroid error the
-  // covariance does not show (tests/detect centroid_detector_test Issue4:
-  // 0.23 px at sigma 0.02); the footprint's centroid with its 0.3 px floor
-  // is kept, and only the model's flux replaces the footprint's (the sub-
-  // frame burn-out time needs one flux measure through the cut-off).
-  bool fit_unsaturated = false;
+  // Also measure extended sources without a saturated pixel (the plume
+  // before it saturates, low in the absorbing air, and the fading tail):
+  // their model centroid is 0.001-0.07 px from the truth's where the
+  // footprint's is 0.05-1.3 px (docs/plume.md). Off: only the model's flux
+  // replaces the footprint's (the sub-frame burn-out time needs one flux
+  // measure through the cut-off) and the footprint keeps its position.
+  bool fit_unsaturated = true;
+  // [px] floor of a fit without a saturated pixel (in quadrature): the
+  // absorbed plume's profile is not the model's exponential (measured:
+  // 0.01-0.02 px off with a noise-only sigma of 0.002 px).
+  double unsaturated_sigma_floor_px = 0.015;
+  // A fit whose body term is below -max_negative_point_fraction of its flux
+  // (the point and the line's head traded flux: a shape misfit) gets at
+  // least negative_point_sigma_px per axis.
+  double max_negative_point_fraction = 0.05;
+  double negative_point_sigma_px = 0.3;
   // [px] the box fitted is the footprint's, grown to at least this around
   // its centroid (a fading plume's faint end lies below the threshold).
   int min_box_half_width_px = 9;

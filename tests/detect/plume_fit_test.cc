@@ -118,8 +118,9 @@ TEST(PlumeFit, CovarianceIsHonestOverNoisyDraws) {
   std::mt19937_64 rng(26);
   DetectOptions options;
   options.plume.sigma_floor_px = 0.0;
+  options.plume.unsaturated_sigma_floor_px = 0.0;  // the fainter plume has no saturated pixel
   options.plume.fit.relative_model_error = 0.0;  // these frames have no pixel-gain spread
-  options.plume.fit_unsaturated = true;          // the fainter plume has no saturated pixel
+  options.plume.fit_unsaturated = true;
   CentroidDetector detector(options);
   for (const double flux : {kPlumeFluxE, 3e5}) {
     double nu2 = 0.0, nv2 = 0.0;
