@@ -36,6 +36,7 @@ void BurnoutOptions::Validate() const {
   CheckRange("knee_window_s", knee_window_s, 0.0, 1e4);
   CheckRange("integration_time_s", integration_time_s, 0.0, 1e4);
   CheckRange("max_subframe_shift_s", max_subframe_shift_s, 0.0, 1e6);
+  CheckRange("max_subframe_sigma_s", max_subframe_sigma_s, 0.0, 1e6);
   subframe.Validate();
 }
 
@@ -80,15 +81,13 @@ BurnoutEstimate EstimateBurnoutFromSeries(const std::vector<Detection>& series,
       while (k > 1 && std::fabs(y[k - 1] - m2) < std::fabs(y[k - 1] - m1)) --k;
       while (k < n - 1 && std::fabs(y[k] - m1) < std::fabs(y[k] - m2)) ++k;
       // The plume does not vanish at once: it decays over seconds. The
-      // burn-out is where the flux first leaves the boost level for good:
-      // walk back from the step while each sample lies below the level just
-      // before it (the median of the samples of the knee_window_s before it)
-      // by more than the band max(knee_sigma * scatter, knee_min_drop_log10),
-      // the scatter a sample's own (robust spread of consecutive differences
-      // over sqrt 2: the boost's level drifts by decades as the plume climbs
-      // out of the absorbing air, which a global median and spread would
-      // take for scatter). A local level follows that drift; inside the
-      // decay every sample is below its predecessors' median.
+      // burn-out is where the flux first leaves the boost level for good,
+      // judged against the local level (the median of the knee_window_s
+      // before a sample) with the band max(knee_sigma * scatter,
+      // knee_min_drop_log10), the scatter a sample's own (robust spread of
+      // consecutive differences over sqrt 2): the boost's level drifts by
+      // decades as the plume climbs out of the absorbing air, which a
+      // global median and spread would take for scatter.
       std::vector<double> diffs;
       for (int i = 1; i < k; ++i) diffs.push_back(std::fabs(y[i] - y[i - 1]));
       double scatter = 0.0;
@@ -107,7 +106,33 @@ BurnoutEstimate EstimateBurnoutFromSeries(const std::vector<Detection>& series,
         *level = window[window.size() / 2];
         return true;
       };
-      for (double level; k > 1 && level_before(k - 1, &level) && y[k - 1] < level - band;) --k;
+      // The plateau's top: the highest local level before the step (a body
+      // heated by the air can glow for seconds after the cut-off, dimming
+      // slowly as it climbs, and put the step deep in that glow). From
+      // there forward, the knee is the first sample below its local level by
+      // the band with the next two too (for good: not one faint frame).
+      int top = -1;
+      double top_level = -std::numeric_limits<double>::infinity();
+      std::vector<double> local(static_cast<size_t>(k), std::numeric_limits<double>::quiet_NaN());
+      for (int i = 1; i < k; ++i) {
+        double level;
+        if (!level_before(i, &level)) continue;
+        local[static_cast<size_t>(i)] = level;
+        if (level > top_level) {
+          top_level = level;
+          top = i;
+        }
+      }
+      if (top > 0) {
+        for (int i = top; i + 2 < n && i <= k; ++i) {
+          const double level = i < k ? local[static_cast<size_t>(i)] : std::numeric_limits<double>::quiet_NaN();
+          if (!std::isfinite(level)) continue;
+          if (y[i] < level - band && y[i + 1] < level - band && y[i + 2] < level - band) {
+            k = i;
+            break;
+          }
+        }
+      }
       const double t_before = s[k - 1]->t_s;
       const double t_after = s[k]->t_s;
       best.found = true;
@@ -124,7 +149,8 @@ BurnoutEstimate EstimateBurnoutFromSeries(const std::vector<Detection>& series,
         for (const Detection* d : s) flux.push_back({d->t_s, d->flux_e, d->snr});
         const SubframeCutoff cut =
             FitSubframeCutoff(flux, best.t_s, options.integration_time_s, options.subframe);
-        if (cut.found && std::fabs(cut.t_s - best.t_s) <= options.max_subframe_shift_s) {
+        if (cut.found && std::fabs(cut.t_s - best.t_s) <= options.max_subframe_shift_s &&
+            cut.sigma_s <= options.max_subframe_sigma_s) {
           best.method = "subframe_flux";
           best.t_s = cut.t_s;
           best.sigma_s = cut.sigma_s;

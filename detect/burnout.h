@@ -7,9 +7,11 @@
 // over every split between consecutive samples; the split with the smallest
 // sum of squares wins if its drop is at least min_drop_log10 decades and each
 // side has min_samples_each_side samples. A plume decays over seconds after
-// burn-out, so the step is then moved back to the knee: the first sample of
-// the run that lies below the level just before it (the median of the
-// knee_window_s before it) by more than the larger of knee_sigma times a
+// burn-out (and a body heated by the air glows on, dimming for seconds),
+// so the step is then moved to the knee: from the plateau's top (the
+// highest local level before the step: the median of the knee_window_s
+// before a sample) forward, the first sample that, with the next two, lies
+// below its local level by more than the larger of knee_sigma times a
 // sample's scatter (robust, from consecutive differences) and
 // knee_min_drop_log10. The
 // burn-out lies between the last sample at the boost level and the first
@@ -59,8 +61,10 @@ struct BurnoutOptions {
   // takes it from cameras.yaml's sensor block): method "subframe_flux".
   bool subframe_timing = true;
   double integration_time_s = 0.0;    // [s] exposure of a frame; 0: unknown
-  // A sub-frame time farther than this from the knee's is not trusted.
+  // A sub-frame time farther than this from the knee's, or with a larger
+  // 1-sigma, is not trusted.
   double max_subframe_shift_s = 0.5;  // [s]
+  double max_subframe_sigma_s = 0.1;  // [s]
   SubframeCutoffOptions subframe;
 
   void Validate() const;

@@ -17,10 +17,14 @@ namespace {
 
 // MAD of a unit Gaussian: Phi^-1(3/4).
 constexpr double kMadToSigma = 1.482602218505602;
-constexpr int kNumParams = 5;  // beta0, beta1, t_c, ln tau, d = D / B(t_ref)
+constexpr int kNumParams = 6;  // beta0, beta1, t_c, ln tau, d = D / B(t_ref), r
 // Bounds of the tail's e-folding time [s]: far outside any plume's.
 constexpr double kMinTauS = 1e-3;
 constexpr double kMaxTauS = 1e3;
+// Bound of the floor's rate of change [1/s]: a body's glow changes over seconds
+// (an e-folding time >= 2 s), slower than any plume's fade, which a faster
+// floor would mimic.
+constexpr double kMaxFloorRatePerS = 0.5;
 
 void CheckRange(const char* name, double value, double min, double max) {
   if (!(std::isfinite(value) && value >= min && value <= max)) {
@@ -42,10 +46,12 @@ T ModelFlux(double t, double t_int, const T* p) {
   auto level = [&](const T& at) { return exp(p[0] + p[1] * at); };
   if (te <= tc) return level(T(t));
   const T tail_amp = level(tc) * tau / t_int;
-  if (ts >= tc) return tail_amp * (exp(-(ts - tc) / tau) - exp(-(te - tc) / tau)) + floor;
+  // The floor dims at the rate r (a body heated by the air, climbing),
+  // taken at the middle of the part of the exposure after t_c.
+  if (ts >= tc) return tail_amp * (exp(-(ts - tc) / tau) - exp(-(te - tc) / tau)) + floor * exp(-p[5] * (T(t) - tc));
   // Straddles t_c: the boost level over [ts, t_c], the tail over the rest.
   return level(0.5 * (T(ts) + tc)) * (tc - ts) / t_int + tail_amp * (1.0 - exp(-(te - tc) / tau)) +
-         floor * (te - tc) / t_int;
+         floor * (te - tc) / t_int * exp(-p[5] * 0.5 * (te - tc));
 }
 
 struct LogFluxResidual {
@@ -99,7 +105,7 @@ void SubframeCutoffOptions::Validate() const {
 double SubframeModelFlux(double t_s, double integration_time_s, double level_e, double drift_per_s,
                          double t_ref_s, double t_cut_s, double tau_s, double floor_e) {
   const double p[kNumParams] = {std::log(level_e), drift_per_s, t_cut_s - t_ref_s, std::log(tau_s),
-                                floor_e / level_e};
+                                floor_e / level_e, 0.0};
   return ModelFlux(t_s - t_ref_s, integration_time_s, p);
 }
 
@@ -152,7 +158,7 @@ SubframeCutoff FitSubframeCutoff(const std::vector<FluxSample>& samples, double 
   double best[kNumParams];
   double best_cov_tc = 0.0;
   for (int k = -4; k <= 4; ++k) {
-    double p[kNumParams] = {beta0, beta1, 0.5 * k * t_int, std::log(tau0), 0.0};
+    double p[kNumParams] = {beta0, beta1, 0.5 * k * t_int, std::log(tau0), 0.0, 0.0};
     ceres::Problem problem;
     for (const LogFluxResidual& r : residuals) {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LogFluxResidual, 1, kNumParams>(
@@ -164,6 +170,8 @@ SubframeCutoff FitSubframeCutoff(const std::vector<FluxSample>& samples, double 
     problem.SetParameterLowerBound(p, 3, std::log(kMinTauS));
     problem.SetParameterUpperBound(p, 3, std::log(kMaxTauS));
     problem.SetParameterLowerBound(p, 4, 0.0);
+    problem.SetParameterLowerBound(p, 5, -kMaxFloorRatePerS);
+    problem.SetParameterUpperBound(p, 5, kMaxFloorRatePerS);
     ceres::Solver::Options so;
     so.max_num_iterations = 100;
     so.linear_solver_type = ceres::DENSE_QR;
@@ -173,6 +181,10 @@ SubframeCutoff FitSubframeCutoff(const std::vector<FluxSample>& samples, double 
     ceres::Solve(so, &problem, &summary);
     if (!summary.IsSolutionUsable() || !(summary.final_cost < best_cost)) continue;
     ceres::Covariance::Options co;
+    // Without a floor (a dark body: D at its bound 0) its rate r is not
+    // seen: the pseudo-inverse leaves that direction out.
+    co.algorithm_type = ceres::DENSE_SVD;
+    co.null_space_rank = -1;
     ceres::Covariance covariance(co);
     const std::vector<std::pair<const double*, const double*>> blocks = {{p, p}};
     if (!covariance.Compute(blocks, &problem)) continue;

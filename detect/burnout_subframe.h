@@ -7,13 +7,14 @@
 // included: it changes by < 1e-4 s over the few seconds fitted):
 //   boost, t < t_c:  B(t) = exp(beta0 + beta1 (t - t_ref)) (the level drifts
 //                    with the range and the plume's growth),
-//   after t_c:       B(t_c) exp(-(t - t_c) / tau) + D,
-// D >= 0 a constant post-cut-off floor (a body that stays visible; 0 for a
-// dark body). A frame that straddles t_c holds B over (t_c - t_start) / T of
+//   after t_c:       B(t_c) exp(-(t - t_c) / tau) + D exp(-r (t - t_c)),
+// D >= 0 a post-cut-off floor (a body that stays visible; 0 for a dark
+// body) dimming at the rate r (a body heated by the air, climbing into
+// thinner air). A frame that straddles t_c holds B over (t_c - t_start) / T of
 // its exposure and the tail's integral over the rest; a frame after it only
 // the tail, whose amplitude at t_c is tied to B (the plume fades from its
 // boost level), so t_c is determined even when it falls between two
-// exposures. Parameters beta0, beta1, t_c, ln(tau), D / B(t_ref) are fitted
+// exposures. Parameters beta0, beta1, t_c, ln(tau), D / B(t_ref), r are fitted
 // by Ceres to ln(flux) of the boost frames before (the level and its
 // drift), the frames after (tau, D) and the straddling frame (t_c), each
 // with the variance sigma_sys^2 + 1 / snr^2, sigma_sys the boost frames'

@@ -54,35 +54,44 @@ TEST(Burnout, RecoveredWithinTwoFrames) {
 TEST(Burnout, KneeOfAFadeIntoAGlowingBodyAfterABurnThrough) {
   constexpr double kCutS = 84.93;
   constexpr double kExposureS = 0.05;
-  std::mt19937_64 rng(25);
-  std::normal_distribution<double> noise(0.0, 0.002);
-  std::vector<Detection> series;
-  for (int f = 370; f < 1000; ++f) {
-    Detection d;
-    d.frame_index = f;
-    d.t_s = f / kFrameRateHz;
-    // The plateau seen through the air: T = exp(-50 exp(-h / 4 km)) with
-    // h = 7.3 t^2 [m] (18 km at 50 s), a frame's flux its exposure's mean.
-    const double ts = d.t_s - 0.5 * kExposureS;
-    double flux = 0.0;
-    for (int k = 0; k < 50; ++k) {
-      const double t = ts + (k + 0.5) / 50.0 * kExposureS;
-      const double h = 7.3 * t * t;
-      const double plume = t < kCutS ? 1.0 : std::exp(-(t - kCutS) / 0.5);
-      flux += (7.4e6 * plume * std::exp(-50.0 * std::exp(-h / 4000.0)) + (t < kCutS ? 0.0 : 1.3e5)) / 50.0;
+  // A steady glow at 2 % of the plateau; one at 5 % that dims as the body
+  // climbs (e-folding 7 s) over a longer track (the step then falls deep in
+  // the glow: seen at 95 s for a cut-off at 86.6 s before the top search).
+  struct Case {
+    double glow_e, glow_fold_s, end_s;
+  };
+  for (const Case c : {Case{1.3e5, 1e9, 100.0}, Case{4e5, 7.0, 130.0}}) {
+    std::mt19937_64 rng(25);
+    std::normal_distribution<double> noise(0.0, 0.002);
+    std::vector<Detection> series;
+    for (int f = 370; f < static_cast<int>(c.end_s * kFrameRateHz); ++f) {
+      Detection d;
+      d.frame_index = f;
+      d.t_s = f / kFrameRateHz;
+      // The plateau seen through the air: T = exp(-50 exp(-h / 4 km)) with
+      // h = 7.3 t^2 [m] (18 km at 50 s), a frame's flux its exposure's mean.
+      const double ts = d.t_s - 0.5 * kExposureS;
+      double flux = 0.0;
+      for (int k = 0; k < 50; ++k) {
+        const double t = ts + (k + 0.5) / 50.0 * kExposureS;
+        const double h = 7.3 * t * t;
+        const double plume = t < kCutS ? 1.0 : std::exp(-(t - kCutS) / 0.5);
+        const double glow = t < kCutS ? 0.0 : c.glow_e * std::exp(-(t - kCutS) / c.glow_fold_s);
+        flux += (7.4e6 * plume * std::exp(-50.0 * std::exp(-h / 4000.0)) + glow) / 50.0;
+      }
+      d.flux_e = flux * std::exp(noise(rng));
+      d.snr = 500.0;
+      d.pixel = Eigen::Vector2d(100 + 0.2 * f, 50);
+      series.push_back(d);
     }
-    d.flux_e = flux * std::exp(noise(rng));
-    d.snr = 500.0;
-    d.pixel = Eigen::Vector2d(100 + 0.2 * f, 50);
-    series.push_back(d);
+    BurnoutOptions options;
+    options.integration_time_s = kExposureS;
+    const BurnoutEstimate b = EstimateBurnoutFromSeries(series, options);
+    ASSERT_TRUE(b.found) << c.glow_e;
+    EXPECT_EQ(b.method, "subframe_flux") << c.glow_e;
+    EXPECT_NEAR(b.t_s, kCutS, 0.01) << c.glow_e;
+    EXPECT_LT(b.last_bright_frame, 851) << c.glow_e;
   }
-  BurnoutOptions options;
-  options.integration_time_s = kExposureS;
-  const BurnoutEstimate b = EstimateBurnoutFromSeries(series, options);
-  ASSERT_TRUE(b.found);
-  EXPECT_EQ(b.method, "subframe_flux");
-  EXPECT_NEAR(b.t_s, kCutS, 0.01);
-  EXPECT_LT(b.last_bright_frame, 851);
 }
 
 TEST(Burnout, GapAtTheStepWidensTheUncertainty) {
