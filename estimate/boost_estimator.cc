@@ -25,14 +25,14 @@ const std::array<std::string, kNumBoostParams>& BoostParamNames() {
       "launch_north_m",     "launch_east_m",        "launch_time_s",  "azimuth_rad",
       "vertical_rise_s",    "kick_angle_rad",       "depletion_time_s", "exhaust_velocity_mps",
       "burnout_time_s",     "plume_offset_m",       "plume_offset_slope_m_per_km", "log_beta0",
-      "sea_level_loss"};
+      "sea_level_loss",     "plume_shortening"};
   return names;
 }
 
 BoostVector BoostParameterization::DefaultScale() {
   // Steps of O(1) move the plume by a fraction of a pixel (~1 km at GEO).
   BoostVector s;
-  s << 1000.0, 1000.0, 1.0, 0.01, 1.0, 0.01, 1.0, 10.0, 0.01, 100.0, 1.0, 0.1, 0.01;
+  s << 1000.0, 1000.0, 1.0, 0.01, 1.0, 0.01, 1.0, 10.0, 0.01, 100.0, 1.0, 0.1, 0.01, 0.1;
   return s;
 }
 
@@ -57,16 +57,22 @@ BoostPriors BoostPriors::Generic() {
   p.mean[kPlumeOffset] = 1000.0;
   p.sigma[kPlumeOffset] = 2000.0;
   // The slope is nearly degenerate with the lift-off time and the velocity
-  // (a centroid further behind is the body earlier): its prior sets how
-  // much plume growth the ellipse allows. 2 m/km: the centroid moves by at
-  // most ~400 m over a 100 km climb (2 sigma). With 20 m/km the impact
-  // CEP50 on paper.yaml at 0.05 px is 19 km; fixed at 0, 2.2 km.
+  // (a centroid further behind is the body earlier), and the absorption's
+  // shortening (kPlumeShortening) models the offset's change with height
+  // where it is large: held at 0 (0.01 m/km). On 10 seeds of
+  // paper_dark_body.yaml (docs/boost.md) a 2 m/km prior gave a median
+  // impact error of 30 km, 0.01 m/km 6.3 km; on paper.yaml at 0.05 px, 20
+  // m/km gave a CEP50 of 19 km, 0 2.2 km.
   p.mean[kPlumeOffsetSlope] = 0.0;
-  p.sigma[kPlumeOffsetSlope] = 2.0;
+  p.sigma[kPlumeOffsetSlope] = 0.01;
   p.mean[kLogBeta0] = std::log(4e4);
   p.sigma[kLogBeta0] = 1.0;
   p.mean[kSeaLevelLoss] = 0.08;
   p.sigma[kSeaLevelLoss] = 0.05;
+  // k = L sin(g) / H (boost_model.h): plumes of 0.5-3 km, flight-path
+  // angles of 30-90 deg and absorber scale heights of 3-8 km give 0.03-1.
+  p.mean[kPlumeShortening] = 0.4;
+  p.sigma[kPlumeShortening] = 0.4;
   return p;
 }
 
@@ -75,10 +81,19 @@ void BoostOptions::Validate() const {
     if (!ok) throw ConfigError("boost estimator: " + what);
   };
   check(std::isfinite(tail_s) && tail_s >= 0.0 && tail_s <= 60.0, "tail_s must be in [0, 60] s");
+  check(std::isfinite(tail_skip_s) && tail_skip_s >= 0.0 && tail_skip_s <= 10.0, "tail_skip_s must be in [0, 10] s");
+  check(std::isfinite(tail_fit_extra_s) && tail_fit_extra_s >= 0.0 && tail_fit_extra_s <= 60.0,
+        "tail_fit_extra_s must be in [0, 60] s");
+  check(std::isfinite(max_cutoff_drop_gap_s) && max_cutoff_drop_gap_s >= 0.0,
+        "max_cutoff_drop_gap_s must be >= 0");
+  check(std::isfinite(min_flux_fraction) && min_flux_fraction >= 0.0 && min_flux_fraction < 1.0,
+        "min_flux_fraction must be in [0, 1)");
   check(std::isfinite(body_flux_begin_s) && std::isfinite(body_flux_end_s) && body_flux_begin_s >= 0.0 &&
             body_flux_end_s > body_flux_begin_s,
         "body flux window must be 0 <= begin < end");
   check(std::isfinite(min_burnout_sigma_s) && min_burnout_sigma_s > 0.0, "min_burnout_sigma_s must be > 0");
+  check(std::isfinite(trusted_burnout_sigma_s) && trusted_burnout_sigma_s >= 0.0,
+        "trusted_burnout_sigma_s must be >= 0");
   check(std::isfinite(model.kick_duration_s) && model.kick_duration_s > 0.0, "kick_duration_s must be > 0");
   check(std::isfinite(model.max_step_s) && model.max_step_s > 0.0 && model.max_step_s <= 5.0,
         "max_step_s must be in (0, 5] s");
@@ -98,7 +113,7 @@ using Clock = std::chrono::steady_clock;
 // Plume-centroid kinematics at `times` (ascending) for scaled parameters p.
 template <typename T>
 bool PlumeKinematics(const BoostModelConfig& model, const BoostParameterization& parameterization, const T* p,
-                     const std::vector<double>& times, const std::vector<double>& shares,
+                     const std::vector<double>& times, const std::vector<PlumeSight>& shares,
                      std::vector<BodyKinematics<T>>* out, sim::Vector6<T>* burnout_state = nullptr) {
   const std::array<T, kNumBoostParams> phi = parameterization.Physical(p);
   const BoostFlight<T> flight(model, phi);
@@ -117,7 +132,7 @@ class BoostTrajectoryCache : public ceres::EvaluationCallback {
   using Sensitivity = Eigen::Matrix<double, 6, kNumBoostParams>;
 
   BoostTrajectoryCache(const BoostModelConfig* model, const BoostParameterization* parameterization,
-                       std::vector<double> times, std::vector<double> shares, const double* parameters)
+                       std::vector<double> times, std::vector<PlumeSight> shares, const double* parameters)
       : model_(model), parameterization_(parameterization), times_(std::move(times)),
         shares_(std::move(shares)), parameters_(parameters), kinematics_(times_.size()),
         sensitivities_(times_.size()) {}
@@ -156,7 +171,7 @@ class BoostTrajectoryCache : public ceres::EvaluationCallback {
   const BoostModelConfig* model_;
   const BoostParameterization* parameterization_;
   std::vector<double> times_;
-  std::vector<double> shares_;
+  std::vector<PlumeSight> shares_;
   const double* parameters_;
   std::vector<BodyKinematics<double>> kinematics_;
   std::vector<Sensitivity> sensitivities_;
@@ -301,7 +316,7 @@ struct PointFitCost {
   const BoostModelConfig* model;
   const BoostParameterization* parameterization;
   std::vector<double> times;
-  std::vector<double> shares;
+  std::vector<PlumeSight> shares;
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Matrix3d> whitening;
 
@@ -400,7 +415,7 @@ BoostVector FitToPoints(const std::vector<TriangulatedPoint>& points, const Boos
   cost->parameterization = &parameterization;
   for (const TriangulatedPoint& point : points) {
     cost->times.push_back(point.t_s);
-    cost->shares.push_back(1.0);
+    cost->shares.push_back(PlumeSight{});  // clear air: a start only
     cost->points.push_back(point.position_ecef);
     cost->whitening.push_back(SqrtInformationOf3(point.covariance));
   }
@@ -444,13 +459,14 @@ BoostMatrix SymmetricInverse(const BoostMatrix& h, double* reciprocal_condition)
 
 bool PredictBoostPixel(const BoostModelConfig& model, const BoostVector& phi,
                        const std::vector<sim::SatelliteCamera>& cameras, const sim::LosOptions& los,
-                       const std::vector<Observation>& observations, const std::vector<double>& plume_share,
+                       const std::vector<Observation>& observations, const std::vector<PlumeSight>& plume_share,
                        std::vector<Eigen::Vector2d>* pixels) {
   std::vector<size_t> order(observations.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t b) { return observations[a].t_s < observations[b].t_s; });
-  std::vector<double> times, shares;
+  std::vector<double> times;
+  std::vector<PlumeSight> shares;
   for (const size_t i : order) {
     times.push_back(observations[i].t_s);
     shares.push_back(plume_share[i]);
@@ -474,7 +490,7 @@ bool PredictBoostPixel(const BoostModelConfig& model, const BoostVector& phi,
 }
 
 BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
-                            const std::vector<double>& plume_share_in,
+                            const std::vector<PlumeSight>& plume_share_in,
                             const std::vector<sim::SatelliteCamera>& cameras, const sim::LosOptions& los,
                             const sim::BallisticModel& impact_dynamics, double burnout_time_s,
                             double burnout_sigma_s, const BoostOptions& options_in) {
@@ -545,7 +561,8 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
   // then with the detector's prior if the two agree (within
   // release_burnout_z of their combined sigma). A detector that timed the
   // drop of a plume into a glowing body late does not drag the fit away.
-  std::vector<double> times, shares;
+  std::vector<double> times;
+  std::vector<PlumeSight> shares;
   for (size_t i = 0; i < observations.size(); ++i) {
     times.push_back(observations[i].t_s);
     shares.push_back(out.plume_share[i]);
@@ -589,8 +606,14 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
   };
   BoostPriors loose = options.priors;
   loose.sigma[kBurnoutTime] = std::max(options.release_burnout_sigma_s, options.priors.sigma[kBurnoutTime]);
+  // A cut-off the detector timed inside its frame (sigma <= trusted_burnout_
+  // sigma_s) is held from the start: the kinematics' disagreement with it
+  // is then the model's error (the plume offset trades with the time along
+  // the track), not the detector's.
+  const bool trusted = burnout_sigma_s <= options.trusted_burnout_sigma_s;
+  const BoostPriors& first = trusted ? options.priors : loose;
   ceres::Solver::Summary solver_summary;
-  double kinematic_sigma_s = solve(loose, &solver_summary);
+  double kinematic_sigma_s = solve(first, &solver_summary);
   int iterations = static_cast<int>(solver_summary.iterations.size()) - 1;
   summary.initial_cost = solver_summary.initial_cost;
   if (!solver_summary.IsSolutionUsable()) return fail("the boost fit failed: " + solver_summary.message);
@@ -624,7 +647,7 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
         }
       }
       if (scaled) {
-        kinematic_sigma_s = solve(loose, &solver_summary);
+        kinematic_sigma_s = solve(first, &solver_summary);
         iterations += static_cast<int>(solver_summary.iterations.size()) - 1;
         if (!solver_summary.IsSolutionUsable()) return fail("the boost fit failed: " + solver_summary.message);
       }
@@ -636,7 +659,9 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
   const double z = (kinematic_burnout_s - options.priors.mean[kBurnoutTime]) /
                    std::hypot(options.priors.sigma[kBurnoutTime], kinematic_sigma_s);
   BoostPriors used = options.priors;
-  if (std::abs(z) <= options.release_burnout_z) {
+  if (trusted) {
+    // Solved with the detector's prior above.
+  } else if (std::abs(z) <= options.release_burnout_z) {
     solve(options.priors, &solver_summary);
     iterations += static_cast<int>(solver_summary.iterations.size()) - 1;
     if (!solver_summary.IsSolutionUsable()) return fail("the boost fit failed: " + solver_summary.message);

@@ -72,16 +72,23 @@ struct BoostOptions {
   // Observations up to the drop of the flux + this [s] (the tail-off).
   // The fading plume's centroid is modelled by its flux share (above); the
   // coast after the cut-off is what times it from the kinematics, but past
-  // ~2 s the residuals on a body heated by the air reach 0.3 px
-  // (paper_dark_body.yaml), more than the share model holds.
-  double tail_s = 3.0;
+  // ~1.5 s (flux below ~5 % of the plateau) the plume fit's centroids on a
+  // body heated by the air are 0.03-0.3 px off and the share model's error
+  // grows: on 10 seeds of paper_dark_body.yaml the median impact error was
+  // 6.3 km with 1.2 s, 8.5 km with 1.5 s, 44 km with 2 s, 9.4 km with 0.6 s.
+  double tail_s = 1.2;
   // [s] after burn-out: where the body's own flux is measured (the plume
   // share during boost).
   double body_flux_begin_s = 10.0;
   double body_flux_end_s = 30.0;
-  // [s] after burn-out: the plume's exponential fade is fitted to the
-  // fluxes of this span and extrapolated (the plume share after cut-off).
-  double decay_fit_s = 1.0;
+  // The tail's flux (plume fade + body glow, boost_observations.h) is
+  // fitted from tail_skip_s after the cut-off (a frame straddling it holds
+  // boost too) to tail_s + tail_fit_extra_s (the body's glow, past the tail
+  // fitted); the detector's cut-off is used when within
+  // max_cutoff_drop_gap_s of the camera's flux drop.
+  double tail_skip_s = 0.06;
+  double tail_fit_extra_s = 2.0;
+  double max_cutoff_drop_gap_s = 0.5;
   // Boost detections fainter than this share of the plume's flux plateau
   // (the 5 s before the drop) are left out: the plume still burning
   // through the absorbing air, its centroid pulled to the body.
@@ -94,6 +101,11 @@ struct BoostOptions {
   // left out of the final fit.
   double release_burnout_sigma_s = 0.5;
   double release_burnout_z = 4.0;
+  // A detector's burn-out with a 1-sigma at or below this [s] (timed inside
+  // its frame, detect/burnout_subframe.h) is never released: on 10 seeds of
+  // paper_dark_body.yaml releasing it took the median impact error from
+  // 2.7 to 6.3 km (docs/boost.md).
+  double trusted_burnout_sigma_s = 0.02;
   double robust_loss_sigma = 3.0;  // Huber threshold [sigma]; <= 0: none
   int max_iterations = 100;
   int min_observations_per_camera = 10;
@@ -150,7 +162,7 @@ struct BoostEstimate {
   GroundEllipse crlb_impact_ellipse;
   BoostSummary summary;
   std::vector<Observation> observations;
-  std::vector<double> plume_share;
+  std::vector<PlumeSight> plume_share;          // per observation (share, depth)
   std::vector<Eigen::Vector2d> residuals_px;  // predicted - observed
   std::vector<double> body_flux_e;             // per camera [e-] (0: dark)
 };
@@ -160,7 +172,7 @@ struct BoostEstimate {
 // says why. `impact_dynamics` carries the terminal drag for the impact.
 // `burnout_time_s` is the detector's (when the cameras saw the drop: the
 // prior is one light time earlier, in the target's time like the model).
-BoostEstimate EstimateBoost(const std::vector<Observation>& observations, const std::vector<double>& plume_share,
+BoostEstimate EstimateBoost(const std::vector<Observation>& observations, const std::vector<PlumeSight>& plume_share,
                             const std::vector<sim::SatelliteCamera>& cameras, const sim::LosOptions& los,
                             const sim::BallisticModel& impact_dynamics, double burnout_time_s,
                             double burnout_sigma_s, const BoostOptions& options);
@@ -169,7 +181,7 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations, const 
 // (double; for tests and residual plots). False if the flight is invalid.
 bool PredictBoostPixel(const BoostModelConfig& model, const BoostVector& phi,
                        const std::vector<sim::SatelliteCamera>& cameras, const sim::LosOptions& los,
-                       const std::vector<Observation>& observations, const std::vector<double>& plume_share,
+                       const std::vector<Observation>& observations, const std::vector<PlumeSight>& plume_share,
                        std::vector<Eigen::Vector2d>* pixels);
 
 }  // namespace irtrack::estimate

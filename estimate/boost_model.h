@@ -31,13 +31,21 @@
 //   burnout_time_s     [s]  thrust cut-off, since the epoch (the detector's
 //                        burn-out time is its prior);
 //   plume_offset_m     [m]  how far the plume's intensity centroid trails
-//                        the body along -velocity at plume_reference_height_m;
+//                        the body along -velocity at plume_reference_height_m,
+//                        seen through clear air;
 //   plume_offset_slope [m/km] its growth with height (the plume expands as
 //                        the air thins);
 //   log_beta0          [ln(kg/m^2)] ln of the lift-off ballistic coefficient
 //                        m0 / (C_D S); beta = beta0 mu (C_D constant);
 //   sea_level_loss     [1] share of the vacuum thrust lost to back-pressure
-//                        at sea-level pressure: F = F_vac (1 - loss p / p0).
+//                        at sea-level pressure: F = F_vac (1 - loss p / p0);
+//   plume_shortening   [1] k: seen through the absorbing air (optical depth
+//                        tau, measured from the plume's flux, PlumeSight),
+//                        the centroid offset is offset / (1 + k tau): the
+//                        lower, trailing part of the plume is dimmed more
+//                        (an exponential plume of e-folding length L at
+//                        flight-path angle g under an absorber of scale
+//                        height H: k = L sin(g) / H, ~0.2-0.6).
 // Forces (ECEF, rotating): zonal gravity (sim/gravity.h), Coriolis and
 // centrifugal terms, thrust, and drag -rho |v| v / (2 beta) with the 1976
 // atmosphere (modelled, not neglected: the launch point is extrapolated
@@ -86,6 +94,7 @@ enum BoostParam : int {
   kPlumeOffsetSlope,
   kLogBeta0,
   kSeaLevelLoss,
+  kPlumeShortening,
   kNumBoostParams
 };
 
@@ -325,16 +334,25 @@ class BoostFlight {
   sim::Vector3<T> heading_;
 };
 
+// How a detection sees the plume (estimate/boost_observations.h): the
+// plume's share w of the detected flux (1 while the plume outshines the
+// body) and the optical depth tau of the air it is seen through (-ln of its
+// flux over the plateau's; 0 in clear air).
+struct PlumeSight {
+  double share = 1.0;
+  double depth = 0.0;
+};
+
 // Where the plume's intensity centroid is: the body moved back along its
-// velocity by w (d0 + d1 (h - h_ref) / 1 km), with w in [0, 1] the plume's
-// share of the detected flux (1 while the plume outshines the body).
+// velocity by w (d0 + d1 (h - h_ref) / 1 km) / (1 + k tau).
 template <typename T>
 sim::Vector3<T> PlumeCentroid(const BoostModelConfig& config, const std::array<T, kNumBoostParams>& phi,
-                              const BodyKinematics<T>& body, double plume_share) {
+                              const BodyKinematics<T>& body, const PlumeSight& sight) {
   const T h = sim::EllipsoidHeightApprox(body.position);
   const T offset =
-      phi[kPlumeOffset] + phi[kPlumeOffsetSlope] * (h - T(config.plume_reference_height_m)) / T(1000.0);
-  return body.position - (T(plume_share) * offset / body.velocity.norm()) * body.velocity;
+      (phi[kPlumeOffset] + phi[kPlumeOffsetSlope] * (h - T(config.plume_reference_height_m)) / T(1000.0)) /
+      (T(1.0) + phi[kPlumeShortening] * T(sight.depth));
+  return body.position - (T(sight.share) * offset / body.velocity.norm()) * body.velocity;
 }
 
 }  // namespace irtrack::estimate

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <ceres/ceres.h>
+
 #include "core/statistics.h"
 
 namespace irtrack::estimate {
@@ -45,27 +47,72 @@ double FluxDrop(const std::vector<Observation>& observations, const std::vector<
   return burnout_time_s;
 }
 
-// ln F = c + s (t - t_drop) fitted to the fluxes of (t_drop, t_drop + span];
-// false without three of them or without a fall.
-bool FitFade(const std::vector<Observation>& observations, const std::vector<size_t>& sequence, double drop_s,
-             double span_s, double* c, double* s) {
-  double sw = 0, st = 0, sy = 0, stt = 0, sty = 0;
+// The tail's flux after the cut-off t_c: the fading plume and the body's
+// own glow, F(t) = A e^-(t - t_c) / tau + D e^-d (t - t_c) (a body heated by
+// the air dims as it climbs into thinner air), fitted to ln F.
+struct TailFit {
+  double ln_a = 0.0, ln_tau = 0.0, ln_d = -1e300, d_rate = 0.0;
+  double Plume(double dt) const { return std::exp(ln_a - dt / std::exp(ln_tau)); }
+  double Body(double dt) const { return std::exp(ln_d - d_rate * dt); }
+};
+
+struct TailResidual {
+  double dt, y;
+  template <typename T>
+  bool operator()(const T* p, T* r) const {
+    using std::exp;
+    using std::log;
+    const T m = exp(p[0] - T(dt) / exp(p[1])) + exp(p[2] - p[3] * T(dt));
+    r[0] = log(m) - T(y);
+    return true;
+  }
+};
+
+// The fit over the frames of (t_c + skip_s, t_c + span_s] (a frame
+// straddling t_c holds boost too); false without six of them or without a
+// fall. A tail without a floor in sight fits D at its lower bound (1e-6 A).
+bool FitTail(const std::vector<Observation>& observations, const std::vector<size_t>& sequence, double t_c,
+             double skip_s, double span_s, TailFit* fit) {
+  std::vector<TailResidual> data;
   for (const size_t i : sequence) {
     const Observation& o = observations[i];
-    const double dt = o.t_s - drop_s;
-    if (!(o.flux_e > 0.0) || dt <= 0.0 || dt > span_s) continue;
-    const double y = std::log(o.flux_e);
+    const double dt = o.t_s - t_c;
+    if (o.flux_e > 0.0 && dt > skip_s && dt <= span_s) data.push_back({dt, std::log(o.flux_e)});
+  }
+  if (data.size() < 6) return false;
+  // Start: the plume from the first second (log-linear), the floor at the
+  // last flux.
+  double sw = 0, st = 0, sy = 0, stt = 0, sty = 0;
+  for (const TailResidual& d : data) {
+    if (d.dt > 1.0) continue;
     sw += 1;
-    st += dt;
-    sy += y;
-    stt += dt * dt;
-    sty += dt * y;
+    st += d.dt;
+    sy += d.y;
+    stt += d.dt * d.dt;
+    sty += d.dt * d.y;
   }
   const double det = sw * stt - st * st;
   if (!(sw >= 3 && det > 0.0)) return false;
-  *s = (sw * sty - st * sy) / det;
-  *c = (sy - *s * st) / sw;
-  return *s < 0.0;
+  const double slope = (sw * sty - st * sy) / det;
+  if (!(slope < 0.0)) return false;
+  double p[4] = {(sy - slope * st) / sw, std::log(-1.0 / slope), data.back().y - 1.0, 0.0};
+  ceres::Problem problem;
+  for (const TailResidual& d : data) {
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TailResidual, 1, 4>(new TailResidual(d)), nullptr, p);
+  }
+  problem.SetParameterLowerBound(p, 1, std::log(0.01));
+  problem.SetParameterUpperBound(p, 1, std::log(100.0));
+  problem.SetParameterLowerBound(p, 2, p[0] + std::log(1e-6));
+  problem.SetParameterLowerBound(p, 3, -1.0);
+  problem.SetParameterUpperBound(p, 3, 5.0);
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = 100;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (!summary.IsSolutionUsable()) return false;
+  *fit = TailFit{p[0], p[1], p[2], p[3]};
+  return true;
 }
 
 }  // namespace
@@ -73,7 +120,7 @@ bool FitFade(const std::vector<Observation>& observations, const std::vector<siz
 std::vector<Observation> SelectBoostObservations(const std::vector<Track>& tracks,
                                                  const std::vector<sim::SatelliteCamera>& cameras,
                                                  double burnout_time_s, const BoostOptions& options,
-                                                 std::vector<double>* plume_share,
+                                                 std::vector<PlumeSight>* plume_share,
                                                  std::vector<double>* body_flux_e) {
   // The track to 5 s past the detector's burn-out; cut below at the drop
   // found in the fluxes + tail_s.
@@ -93,13 +140,18 @@ std::vector<Observation> SelectBoostObservations(const std::vector<Track>& track
       if (f.size() >= 10) (*body_flux_e)[c] = UpperMedian(f);
     }
   }
-  // Per camera: the drop, the fade after it and the plateau before it.
-  std::vector<double> drop_s(cameras.size()), plateau(cameras.size(), 0.0);
-  std::vector<bool> has_fade(cameras.size(), false);
-  std::vector<double> fade_c(cameras.size(), 0.0), fade_s(cameras.size(), 0.0);
+  // Per camera: the drop, the cut-off, the tail after it and the plateau
+  // before it.
+  std::vector<double> drop_s(cameras.size()), cut_s(cameras.size()), plateau(cameras.size(), 0.0);
+  std::vector<bool> has_tail(cameras.size(), false);
+  std::vector<TailFit> tail(cameras.size());
   for (size_t c = 0; c < cameras.size(); ++c) {
     drop_s[c] = FluxDrop(observations, by_camera[c], burnout_time_s);
-    has_fade[c] = FitFade(observations, by_camera[c], drop_s[c], options.decay_fit_s, &fade_c[c], &fade_s[c]);
+    // The detector's cut-off (timed inside its frame) where it agrees with
+    // this camera's drop, else the drop.
+    cut_s[c] = std::fabs(burnout_time_s - drop_s[c]) <= options.max_cutoff_drop_gap_s ? burnout_time_s : drop_s[c];
+    has_tail[c] = FitTail(observations, by_camera[c], cut_s[c], options.tail_skip_s, options.tail_s + options.tail_fit_extra_s,
+                          &tail[c]);
     const std::vector<double> f = FluxesBetween(observations, by_camera[c], drop_s[c] - 5.0, drop_s[c]);
     if (!f.empty()) plateau[c] = UpperMedian(f);
   }
@@ -112,13 +164,19 @@ std::vector<Observation> SelectBoostObservations(const std::vector<Track>& track
     // min_flux_fraction of its plateau), and past the tail: left out.
     if (dt <= 0.0 && o.flux_e > 0.0 && o.flux_e < options.min_flux_fraction * plateau[c]) continue;
     if (dt > options.tail_s) continue;
+    PlumeSight sight;
     // During boost the plume outshines the body (taken as dark: a body's
-    // own glow after burn-out says nothing of it before); after the drop,
-    // the extrapolated fade over the flux.
-    double share = 1.0;
-    if (dt > 0.0 && has_fade[c] && o.flux_e > 0.0) share = std::exp(fade_c[c] + fade_s[c] * dt) / o.flux_e;
+    // own glow after burn-out says nothing of it before), seen through the
+    // air's optical depth -ln(F / plateau); after the cut-off, the fitted
+    // plume's share of the tail's flux.
+    if (dt <= 0.0 && o.flux_e > 0.0 && plateau[c] > 0.0) sight.depth = std::max(0.0, std::log(plateau[c] / o.flux_e));
+    const double dc = o.t_s - cut_s[c];
+    if (dc > options.tail_skip_s && has_tail[c]) {
+      const double plume = tail[c].Plume(dc), body = tail[c].Body(dc);
+      sight.share = plume / (plume + body);
+    }
     kept.push_back(o);
-    plume_share->push_back(std::clamp(share, 0.0, 1.0));
+    plume_share->push_back(sight);
   }
   return kept;
 }

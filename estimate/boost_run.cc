@@ -30,7 +30,8 @@ BoostRunResult RunBoostEstimation(const std::vector<Track>& tracks,
   BoostRunResult result;
   result.burnout = burnout;
   result.cameras = cameras;
-  std::vector<double> shares, body_flux;
+  std::vector<PlumeSight> shares;
+  std::vector<double> body_flux;
   const std::vector<Observation> observations =
       SelectBoostObservations(tracks, cameras, burnout.t_s, config.boost, &shares, &body_flux);
   // A numerical dead end is a failed estimate, not a failed run.
@@ -175,15 +176,16 @@ std::string BoostYaml(const BoostRunResult& result) {
 std::string BoostObservationsCsv(const BoostRunResult& result) {
   const BoostEstimate& e = result.estimate;
   std::ostringstream out;
-  out << "camera_id,t_s,u_px,v_px,sigma_u_px,sigma_v_px,flux_e,plume_share,residual_u_px,residual_v_px\n";
+  out << "camera_id,t_s,u_px,v_px,sigma_u_px,sigma_v_px,flux_e,plume_share,residual_u_px,residual_v_px,"
+         "plume_depth\n";
   char line[512];
   for (size_t i = 0; i < e.observations.size(); ++i) {
     const Observation& o = e.observations[i];
     const Eigen::Vector2d r = i < e.residuals_px.size() ? e.residuals_px[i] : Eigen::Vector2d(NAN, NAN);
-    std::snprintf(line, sizeof(line), "%s,%.6f,%.6f,%.6f,%.6f,%.6f,%.6g,%.6f,%.6f,%.6f\n",
+    std::snprintf(line, sizeof(line), "%s,%.6f,%.6f,%.6f,%.6f,%.6f,%.6g,%.6f,%.6f,%.6f,%.6f\n",
                   result.cameras[static_cast<size_t>(o.camera_index)].id.c_str(), o.t_s, o.pixel.x(), o.pixel.y(),
-                  std::sqrt(o.covariance(0, 0)), std::sqrt(o.covariance(1, 1)), o.flux_e, e.plume_share[i], r.x(),
-                  r.y());
+                  std::sqrt(o.covariance(0, 0)), std::sqrt(o.covariance(1, 1)), o.flux_e, e.plume_share[i].share, r.x(),
+                  r.y(), e.plume_share[i].depth);
     out << line;
   }
   return out.str();

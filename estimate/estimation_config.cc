@@ -39,12 +39,22 @@ EstimationConfig ParseEstimationConfig(const ConfigReader& root) {
   if (r->Has("aberration")) c.aberration = r->Bool("aberration");
   if (const auto b = r->OptionalMap("boost")) {
     c.boost.tail_s = b->NumberOr("tail_s", c.boost.tail_s, 0.0, 60.0);
+    c.boost.tail_skip_s = b->NumberOr("tail_skip_s", c.boost.tail_skip_s, 0.0, 10.0);
+    c.boost.tail_fit_extra_s = b->NumberOr("tail_fit_extra_s", c.boost.tail_fit_extra_s, 0.0, 60.0);
+    c.boost.min_flux_fraction = b->NumberOr("min_flux_fraction", c.boost.min_flux_fraction, 0.0, 0.99);
+    c.boost.release_burnout_z = b->NumberOr("release_burnout_z", c.boost.release_burnout_z, 0.0, 1e9);
+    c.boost.trusted_burnout_sigma_s =
+        b->NumberOr("trusted_burnout_sigma_s", c.boost.trusted_burnout_sigma_s, 0.0, 1e3);
     c.boost.model.kick_duration_s = b->NumberOr("kick_duration_s", c.boost.model.kick_duration_s, 0.5, 120.0);
     c.boost.model.max_step_s = b->NumberOr("max_step_s", c.boost.model.max_step_s, 0.01, 5.0);
     c.boost.model.gravity = sim::Wgs84Zonals(static_cast<int>(b->IntegerOr("gravity_degree", 4, 2, 8)));
     c.boost.robust_loss_sigma = b->NumberOr("robust_loss_sigma", c.boost.robust_loss_sigma, 0.0, 100.0);
     c.boost.priors.sigma[kPlumeOffsetSlope] = b->NumberOr(
         "plume_offset_slope_sigma_m_per_km", c.boost.priors.sigma[kPlumeOffsetSlope], 0.0, 1000.0);
+    c.boost.priors.mean[kPlumeShortening] =
+        b->NumberOr("plume_shortening_mean", c.boost.priors.mean[kPlumeShortening], -10.0, 10.0);
+    c.boost.priors.sigma[kPlumeShortening] =
+        b->NumberOr("plume_shortening_sigma", c.boost.priors.sigma[kPlumeShortening], 0.0, 100.0);
     c.boost.scale_covariance_by_residuals =
         b->BoolOr("scale_covariance_by_residuals", c.boost.scale_covariance_by_residuals);
     b->RejectUnknownKeys();

@@ -12,6 +12,7 @@
 #include <random>
 
 #include "core/units.h"
+#include "estimate/boost_observations.h"
 #include "estimate/boost_run.h"
 #include "estimate/measurement_model.h"
 #include "tests/estimate/estimate_fixture.h"
@@ -34,9 +35,10 @@ BoostVector ReferenceParameters() {
   phi[kExhaustVelocity] = 2550.0;
   phi[kBurnoutTime] = 81.5;
   phi[kPlumeOffset] = 1500.0;
-  phi[kPlumeOffsetSlope] = 5.0;
+  phi[kPlumeOffsetSlope] = 0.0;  // the generic prior holds it at 0
   phi[kLogBeta0] = std::log(5e4);
   phi[kSeaLevelLoss] = 0.1;
+  phi[kPlumeShortening] = 0.4;   // seen in clear air here (depth 0): the prior's mean
   return phi;
 }
 
@@ -102,7 +104,7 @@ TEST(BoostFlight, RejectsFlightsThatRunOutOfPropellant) {
 // Observations made by the model itself, with noise of sigma_px.
 std::vector<Observation> ModelObservations(const BoostVector& phi, double sigma_px, std::mt19937_64* rng) {
   std::vector<Observation> obs = FrameObservations(38.0, 84.0, sigma_px);
-  const std::vector<double> shares(obs.size(), 1.0);
+  const std::vector<PlumeSight> shares(obs.size());
   std::vector<Eigen::Vector2d> pixels;
   EXPECT_TRUE(PredictBoostPixel(PaperPadModel(), phi, PaperWorld().cameras, PaperWorld().file.sim.line_of_sight,
                                 obs, shares, &pixels));
@@ -131,7 +133,7 @@ TEST(EstimateBoost, RecoversTheModelsOwnFlightFromPerfectObservations) {
   std::mt19937_64 rng(1);
   std::vector<Observation> obs = ModelObservations(truth, 0.0, &rng);
   for (Observation& o : obs) o.covariance = 0.05 * 0.05 * Eigen::Matrix2d::Identity();
-  const std::vector<double> shares(obs.size(), 1.0);
+  const std::vector<PlumeSight> shares(obs.size());
   // Priors centred on the truth: the plume offset and the lift-off time
   // are nearly one direction (a centroid behind the body is the body a
   // little earlier), which the priors settle, so only priors at the truth
@@ -179,7 +181,7 @@ TEST(EstimateBoost, CovarianceIsHonestOverNoisyDraws) {
   for (int draw = 0; draw < kDraws; ++draw) {
     std::mt19937_64 rng(100 + draw);
     const std::vector<Observation> obs = ModelObservations(truth, 0.1, &rng);
-    const std::vector<double> shares(obs.size(), 1.0);
+    const std::vector<PlumeSight> shares(obs.size());
     const BoostEstimate e = EstimateBoost(obs, shares, PaperWorld().cameras, PaperWorld().file.sim.line_of_sight,
                                           ImpactDynamics(), truth[kBurnoutTime] + 0.125, 0.03, options);
     ASSERT_TRUE(e.summary.IsUsable()) << e.summary.failure;
@@ -219,7 +221,7 @@ std::vector<Observation> TruthPlumeObservations(double sigma_px) {
 TEST(EstimateBoost, GenericModelFitsTheTruthVehicleItHasNeverSeen) {
   const auto& world = PaperWorld();
   const std::vector<Observation> obs = TruthPlumeObservations(0.05);
-  const std::vector<double> shares(obs.size(), 1.0);
+  const std::vector<PlumeSight> shares(obs.size());
   const double t_bo = world.truth.BurnoutTime();
   EstimationConfig config = ParseEstimationConfig(ConfigReader::FromFile(testutil::DataPath("scenarios/paper.yaml")));
   const BoostEstimate e = EstimateBoost(obs, shares, world.cameras, world.file.sim.line_of_sight,
@@ -247,6 +249,56 @@ TEST(EstimateBoost, GenericModelFitsTheTruthVehicleItHasNeverSeen) {
   const Eigen::Vector2d miss = EastNorthOffset(e.impact.geodetic, world.truth.Event("impact").state.position_ecef);
   EXPECT_LT(miss.dot(e.impact.covariance_en.ldlt().solve(miss)), ChiSquareQuantile(2.0, 0.997));
   EXPECT_LT(impact_error_m, 3.0 * e.impact.ellipse.cep50_m);
+}
+
+// The plume's sight of each detection: during boost the optical depth
+// -ln(F / plateau) of the air it climbs out of; after the cut-off the
+// plume's share of a tail that fades (0.5 s) into a body glowing at 2 % of
+// the plateau and dimming as it climbs (0.3 / s), from the fitted tail.
+TEST(SelectBoostObservations, PlumeDepthAndShareFromTheFluxes) {
+  const auto& world = PaperWorld();
+  const std::vector<Observation> obs = TruthPlumeObservations(0.05);
+  const double kCutS = world.truth.BurnoutTime() + 0.125;  // frame clock
+  constexpr double kPlateauE = 7e6, kGlowE = 1.4e5;
+  auto depth_at = [](double t) { return t < 60.0 ? 0.1 * (60.0 - t) : 0.0; };
+  auto plume_at = [&](double t) { return t < kCutS ? kPlateauE * std::exp(-depth_at(t)) : kPlateauE * std::exp(-(t - kCutS) / 0.5); };
+  auto glow_at = [&](double t) { return t < kCutS ? 0.0 : kGlowE * std::exp(-0.3 * (t - kCutS)); };
+  std::vector<Track> tracks(world.cameras.size());
+  for (size_t c = 0; c < world.cameras.size(); ++c) {
+    tracks[c].track_id = static_cast<int>(c) + 1;
+    tracks[c].camera_id = world.cameras[c].id;
+  }
+  for (const Observation& o : obs) {
+    Detection d;
+    d.camera_id = world.cameras[static_cast<size_t>(o.camera_index)].id;
+    d.t_s = o.t_s;
+    d.pixel = o.pixel;
+    d.pixel_covariance = o.covariance;
+    d.flux_e = plume_at(o.t_s) + glow_at(o.t_s);
+    tracks[static_cast<size_t>(o.camera_index)].detections.push_back(d);
+  }
+  BoostOptions options;
+  options.min_flux_fraction = 0.0;
+  std::vector<PlumeSight> sights;
+  const std::vector<Observation> kept = SelectBoostObservations(tracks, world.cameras, kCutS, options, &sights);
+  ASSERT_EQ(kept.size(), sights.size());
+  int boost = 0, tail = 0;
+  for (size_t i = 0; i < kept.size(); ++i) {
+    const double t = kept[i].t_s;
+    EXPECT_LE(t, kCutS + options.tail_s + 0.1);
+    if (t < kCutS - 0.1) {
+      ++boost;
+      EXPECT_NEAR(sights[i].depth, depth_at(t), 0.01) << t;
+      EXPECT_EQ(sights[i].share, 1.0);
+    } else if (t > kCutS + 0.1) {
+      ++tail;
+      const double truth = plume_at(t) / (plume_at(t) + glow_at(t));
+      EXPECT_NEAR(sights[i].share, truth, 0.01) << t;
+      EXPECT_EQ(sights[i].depth, 0.0);
+    }
+  }
+  EXPECT_GT(boost, 100);
+  EXPECT_GT(tail, 10);
 }
 
 TEST(RunBoostEstimation, DoesNotReadTheVehicle) {
