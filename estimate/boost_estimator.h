@@ -73,10 +73,11 @@ struct BoostOptions {
   // The fading plume's centroid is modelled by its flux share (above); the
   // coast after the cut-off is what times it from the kinematics, but past
   // ~1.5 s (flux below ~5 % of the plateau) the plume fit's centroids on a
-  // body heated by the air are 0.03-0.3 px off and the share model's error
-  // grows: on 10 seeds of paper_dark_body.yaml the median impact error was
-  // 6.3 km with 1.2 s, 8.5 km with 1.5 s, 44 km with 2 s, 9.4 km with 0.6 s.
-  double tail_s = 1.2;
+  // body heated by the air are 0.03-0.3 px off. On 10 seeds of
+  // paper_dark_body.yaml with min_flux_fraction 0.7 the median impact
+  // error was 1.9 / 2.3 / 1.6 / 1.7 km with 0.6 / 1.5 / 2 / 3 s (with 0.1:
+  // 9.4 / 8.5 / 44 / 95 km).
+  double tail_s = 2.0;
   // [s] after burn-out: where the body's own flux is measured (the plume
   // share during boost).
   double body_flux_begin_s = 10.0;
@@ -91,8 +92,14 @@ struct BoostOptions {
   double max_cutoff_drop_gap_s = 0.5;
   // Boost detections fainter than this share of the plume's flux plateau
   // (the 5 s before the drop) are left out: the plume still burning
-  // through the absorbing air, its centroid pulled to the body.
-  double min_flux_fraction = 0.1;
+  // through the absorbing air, whose profile the shortening (PlumeSight)
+  // models only to first order. On 10 seeds of paper_dark_body.yaml
+  // (tail_s 1.2 s): 0.03 / 0.1 / 0.3 / 0.5 / 0.7 / 0.85 gave median launch
+  // errors of 169 / 148 / 90 / 117 / 85 / 81 m, lift-off 8.9 / 6.6 / 4.8 /
+  // 4.6 / 2.9 / 2.0 s, impact 2.6 / 2.5 / 2.8 / 2.3 / 1.9 / 1.8 km, burn-out
+  // position 1832 / 1829 / 464 / 1241 / 440 / 488 m. 0.7: past the
+  // burn-through (T = 0.5), ~25 km.
+  double min_flux_fraction = 0.7;
   // Smallest 1-sigma of the burn-out time prior [s] (a detector that claims
   // less is not believed below this).
   double min_burnout_sigma_s = 0.01;
