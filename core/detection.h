@@ -32,6 +32,9 @@ struct Detection {
   double flux_e = 0.0;                                      // [e-] background-subtracted
   double snr = 0.0;                                         // flux / its noise
   std::uint32_t flags = 0;                                  // DetectionFlag bits
+  // [px] a plume model fit's image of one e-folding length of the plume,
+  // from the body towards the tail (detect/plume_fit.h; zero: none).
+  Eigen::Vector2d plume_axis_px = Eigen::Vector2d::Zero();
 };
 
 // One target's detections in one camera, ordered by time.

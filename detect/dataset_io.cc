@@ -40,10 +40,12 @@ constexpr int kCsvDigits = 12;
 
 const std::vector<std::string> kDetectionColumns = {
     "frame", "t_s", "u_px", "v_px", "sigma_u_px", "sigma_v_px", "cov_uv_px2", "flux_e", "snr",
-    "flags"};
+    "flags", "plume_axis_u_px", "plume_axis_v_px"};
 const std::vector<std::string> kTrackColumns = {"track_id", "frame", "t_s", "u_px", "v_px",
                                                 "sigma_u_px", "sigma_v_px", "cov_uv_px2",
-                                                "flux_e", "snr"};
+                                                "flux_e", "snr", "plume_axis_u_px", "plume_axis_v_px"};
+// Columns added after files were written without them: read when present.
+const std::vector<std::string> kOptionalColumns = {"plume_axis_u_px", "plume_axis_v_px"};
 
 double SaturationDn(double bias_dn, double full_well_e, double gain_e_per_dn, int adc_bits) {
   const double adc_max = std::ldexp(1.0, adc_bits) - 1.0;
@@ -358,7 +360,9 @@ std::string DetectionsCsv(const std::vector<FrameDetections>& frames) {
           .Add(d.pixel_covariance(0, 1))
           .Add(d.flux_e)
           .Add(d.snr)
-          .Add(static_cast<long long>(d.flags));
+          .Add(static_cast<long long>(d.flags))
+          .Add(d.plume_axis_px.x())
+          .Add(d.plume_axis_px.y());
       csv.EndRow();
     }
   }
@@ -378,7 +382,9 @@ std::string TracksCsv(const std::vector<Track>& tracks) {
           .Add(std::sqrt(d.pixel_covariance(1, 1)))
           .Add(d.pixel_covariance(0, 1))
           .Add(d.flux_e)
-          .Add(d.snr);
+          .Add(d.snr)
+          .Add(d.plume_axis_px.x())
+          .Add(d.plume_axis_px.y());
       csv.EndRow();
     }
   }
@@ -435,16 +441,35 @@ Detection ReadDetectionRow(const CsvTable& table, size_t r, const size_t* col, c
   return d;
 }
 
+// The columns of `names` in the table; an optional one it lacks gets
+// kMissing (older files).
+constexpr size_t kMissing = static_cast<size_t>(-1);
+std::vector<size_t> Columns(const CsvTable& table, const std::vector<std::string>& names) {
+  std::vector<size_t> col;
+  for (const std::string& name : names) {
+    const bool optional =
+        std::find(kOptionalColumns.begin(), kOptionalColumns.end(), name) != kOptionalColumns.end();
+    col.push_back(optional && !table.HasColumn(name) ? kMissing : table.Column(name));
+  }
+  return col;
+}
+
+// The plume axis of a row (columns au, av), zero without them.
+Eigen::Vector2d ReadPlumeAxis(const CsvTable& table, size_t r, size_t au, size_t av) {
+  if (au == kMissing || av == kMissing) return Eigen::Vector2d::Zero();
+  return Eigen::Vector2d(table.Number(r, au), table.Number(r, av));
+}
+
 }  // namespace
 
 std::vector<Detection> ReadDetectionsCsv(const fs::path& path, const std::string& camera_id) {
   const CsvTable table = CsvTable::Read(path);
-  std::vector<size_t> col;
-  for (const std::string& name : kDetectionColumns) col.push_back(table.Column(name));
+  const std::vector<size_t> col = Columns(table, kDetectionColumns);
   std::vector<Detection> out;
   for (size_t r = 0; r < table.rows(); ++r) {
     Detection d = ReadDetectionRow(table, r, col.data(), camera_id);
     d.flags = static_cast<std::uint32_t>(table.Integer(r, col[9]));
+    d.plume_axis_px = ReadPlumeAxis(table, r, col[10], col[11]);
     out.push_back(d);
   }
   return out;
@@ -452,15 +477,16 @@ std::vector<Detection> ReadDetectionsCsv(const fs::path& path, const std::string
 
 std::vector<Track> ReadTracksCsv(const fs::path& path, const std::string& camera_id) {
   const CsvTable table = CsvTable::Read(path);
-  std::vector<size_t> col;
-  for (const std::string& name : kTrackColumns) col.push_back(table.Column(name));
+  const std::vector<size_t> col = Columns(table, kTrackColumns);
   std::vector<Track> out;
   for (size_t r = 0; r < table.rows(); ++r) {
     const int id = static_cast<int>(table.Integer(r, col[0]));
     if (out.empty() || out.back().track_id != id) {
       out.push_back(Track{id, camera_id, {}});
     }
-    out.back().detections.push_back(ReadDetectionRow(table, r, col.data() + 1, camera_id));
+    Detection d = ReadDetectionRow(table, r, col.data() + 1, camera_id);
+    d.plume_axis_px = ReadPlumeAxis(table, r, col[10], col[11]);
+    out.back().detections.push_back(d);
   }
   return out;
 }

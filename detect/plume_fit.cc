@@ -431,6 +431,7 @@ bool MeasurePlume(const cv::Mat1w& frame, const BackgroundMesh& mesh, const cv::
   const Eigen::Vector2d fitted(fit.u_px, fit.v_px);
   detection->pixel_covariance = inflation * fit.covariance_px2 + floor2 * Eigen::Matrix2d::Identity();
   detection->pixel = fitted;
+  detection->plume_axis_px = fit.axis_px;
   detection->flux_e = fit.flux_e;
   detection->snr = fit.flux_e / (std::sqrt(inflation) * fit.flux_sigma_e);
   detection->flags |= kFlagPlumeFit;

@@ -94,6 +94,9 @@ void BoostOptions::Validate() const {
   check(std::isfinite(min_burnout_sigma_s) && min_burnout_sigma_s > 0.0, "min_burnout_sigma_s must be > 0");
   check(std::isfinite(trusted_burnout_sigma_s) && trusted_burnout_sigma_s >= 0.0,
         "trusted_burnout_sigma_s must be >= 0");
+  check(std::isfinite(plume_axis_profile_lengths) && plume_axis_profile_lengths > 0.0,
+        "plume_axis_profile_lengths must be > 0");
+  check(std::isfinite(plume_axis_min_sigma_px) && plume_axis_min_sigma_px > 0.0, "plume_axis_min_sigma_px must be > 0");
   check(std::isfinite(model.kick_duration_s) && model.kick_duration_s > 0.0, "kick_duration_s must be > 0");
   check(std::isfinite(model.max_step_s) && model.max_step_s > 0.0 && model.max_step_s <= 5.0,
         "max_step_s must be in (0, 5] s");
@@ -237,6 +240,111 @@ class BoostPixelResidual : public ceres::SizedCostFunction<2, kNumBoostParams> {
   Observation observation_;
   Eigen::Matrix2d whitening_;
 };
+
+// An observation whose plume axis the fit uses: a plume model fit's axis
+// during boost (share 1: the tail's plume fades into the body's glow).
+bool HasBoostAxis(const Observation& o, const PlumeSight& sight) {
+  return o.plume_axis_px.squaredNorm() > 0.0 && sight.share >= 1.0;
+}
+
+// One plume axis: (axis(kinematics) - observed) / sigma, the model's axis
+// the image of one e-folding length L = offset_eff / lbar of the plume
+// along -velocity from the centroid (the projection is linear over the
+// ~2 px), offset_eff the sight's shortened offset (PlumeCentroid) and lbar
+// the mean of the detector's exponential profile cut at K lengths.
+class BoostAxisResidual : public ceres::SizedCostFunction<2, kNumBoostParams> {
+ public:
+  BoostAxisResidual(const sim::SatelliteCamera* camera, const sim::LosOptions* los, const BoostTrajectoryCache* cache,
+                    const BoostModelConfig* model, const BoostParameterization* parameterization, size_t index,
+                    const Observation& observation, const PlumeSight& sight, double lbar, double sigma_px)
+      : camera_(camera), los_(los), cache_(cache), model_(model), parameterization_(parameterization), index_(index),
+        observation_(observation), sight_(sight), lbar_(lbar), inv_sigma_(1.0 / sigma_px) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (!cache_->valid()) return false;
+    const BodyKinematics<double>& k = cache_->kinematics(index_);
+    const std::array<double, kNumBoostParams> phi = parameterization_->Physical(parameters[0]);
+    const double h = sim::EllipsoidHeightApprox(k.position);
+    const double offset =
+        phi[kPlumeOffset] + phi[kPlumeOffsetSlope] * (h - model_->plume_reference_height_m) / 1000.0;
+    const double den = 1.0 + phi[kPlumeShortening] * sight_.depth;
+    if (!(den > 0.0)) return false;
+    const double length = offset / den / lbar_;
+    using Jet7 = ceres::Jet<double, 7>;
+    sim::Vector3<Jet7> r, v, a;
+    for (int i = 0; i < 3; ++i) {
+      r[i] = Jet7(k.position[i], i);
+      v[i] = Jet7(k.velocity[i], 3 + i);
+      a[i] = Jet7(k.acceleration[i]);
+    }
+    const Jet7 l(length, 6);
+    const sim::Vector3<Jet7> tail = r - (l / v.norm()) * v;
+    Jet7 pc[2], pt[2];
+    if (!PredictPixelFromKinematics(*camera_, observation_.t_s, r, v, a, *los_, pc) ||
+        !PredictPixelFromKinematics(*camera_, observation_.t_s, tail, v, a, *los_, pt)) {
+      return false;
+    }
+    Eigen::Matrix<double, 2, 7> d;
+    for (int i = 0; i < 2; ++i) {
+      const Jet7 axis = pt[i] - pc[i];
+      residuals[i] = (axis.a - observation_.plume_axis_px[i]) * inv_sigma_;
+      d.row(i) = axis.v.transpose() * inv_sigma_;
+    }
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      IRTRACK_CHECK(cache_->has_sensitivities()) << "Jacobian asked of a cache without sensitivities";
+      Eigen::Map<Eigen::Matrix<double, 2, kNumBoostParams, Eigen::RowMajor>> j(jacobians[0]);
+      j = d.leftCols<6>() * cache_->sensitivity(index_);
+      // The length's own parameters (the slope's height taken as fixed).
+      const Eigen::Vector2d dl = d.col(6);
+      const BoostVector& scale = parameterization_->scale;
+      j.col(kPlumeOffset) += dl * (scale[kPlumeOffset] / (den * lbar_));
+      j.col(kPlumeOffsetSlope) +=
+          dl * (scale[kPlumeOffsetSlope] * (h - model_->plume_reference_height_m) / 1000.0 / (den * lbar_));
+      j.col(kPlumeShortening) += dl * (-scale[kPlumeShortening] * offset * sight_.depth / (den * den * lbar_));
+    }
+    return true;
+  }
+
+ private:
+  const sim::SatelliteCamera* camera_;
+  const sim::LosOptions* los_;
+  const BoostTrajectoryCache* cache_;
+  const BoostModelConfig* model_;
+  const BoostParameterization* parameterization_;
+  size_t index_;
+  Observation observation_;
+  PlumeSight sight_;
+  double lbar_;
+  double inv_sigma_;
+};
+
+// The mean of an exponential profile cut at K e-foldings, in e-foldings.
+double TruncatedExponentialMean(double k) { return (1.0 - (k + 1.0) * std::exp(-k)) / (1.0 - std::exp(-k)); }
+
+// Each camera's plume-axis sigma [px]: the robust spread of consecutive
+// differences of its boost axes over sqrt 2 (their noise; the axis changes
+// by far less from one frame to the next), at least min_sigma_px; 0 for a
+// camera with fewer than 10 axes.
+std::vector<double> AxisSigmas(const std::vector<Observation>& observations, const std::vector<PlumeSight>& sights,
+                               size_t num_cameras, double min_sigma_px) {
+  std::vector<double> out(num_cameras, 0.0);
+  for (size_t c = 0; c < num_cameras; ++c) {
+    std::vector<double> diffs;
+    const Observation* previous = nullptr;
+    for (size_t i = 0; i < observations.size(); ++i) {
+      const Observation& o = observations[i];
+      if (o.camera_index != static_cast<int>(c) || !HasBoostAxis(o, sights[i])) continue;
+      if (previous != nullptr) {
+        diffs.push_back(std::abs(o.plume_axis_px.x() - previous->plume_axis_px.x()));
+        diffs.push_back(std::abs(o.plume_axis_px.y() - previous->plume_axis_px.y()));
+      }
+      previous = &o;
+    }
+    if (diffs.size() < 20) continue;
+    out[c] = std::max(min_sigma_px, 1.4826 * UpperMedian(diffs) / std::sqrt(2.0));
+  }
+  return out;
+}
 
 // The lift-off acceleration's prior, (ve / (t_m - t0) - mean) / sigma.
 struct InitialAccelPrior {
@@ -567,6 +675,22 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
     times.push_back(observations[i].t_s);
     shares.push_back(out.plume_share[i]);
   }
+  // The plume's measured length (the detector's plume axis): the offset's
+  // own measurement, which the centroids alone trade with the time along
+  // the track.
+  const double lbar = TruncatedExponentialMean(options.plume_axis_profile_lengths);
+  const std::vector<double> axis_sigma =
+      options.plume_axis ? AxisSigmas(observations, out.plume_share, cameras.size(), options.plume_axis_min_sigma_px)
+                         : std::vector<double>(cameras.size(), 0.0);
+  auto uses_axis = [&](size_t i) {
+    return HasBoostAxis(observations[i], out.plume_share[i]) &&
+           axis_sigma[static_cast<size_t>(observations[i].camera_index)] > 0.0;
+  };
+  auto axis_residual = [&](size_t i, const BoostTrajectoryCache* cache) {
+    const Observation& o = observations[i];
+    return new BoostAxisResidual(&cameras[static_cast<size_t>(o.camera_index)], &los, cache, &model, &parameterization,
+                                 i, o, out.plume_share[i], lbar, axis_sigma[static_cast<size_t>(o.camera_index)]);
+  };
   auto solve = [&](const BoostPriors& priors, ceres::Solver::Summary* solver_summary) {
     BoostVector p = BoostVector::Zero();
     BoostTrajectoryCache cache(&model, &parameterization, times, shares, p.data());
@@ -579,6 +703,11 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
       ceres::LossFunction* loss =
           options.robust_loss_sigma > 0.0 ? new ceres::HuberLoss(options.robust_loss_sigma) : nullptr;
       problem.AddResidualBlock(residual, loss, p.data());
+      if (uses_axis(i)) {
+        problem.AddResidualBlock(
+            axis_residual(i, &cache),
+            options.robust_loss_sigma > 0.0 ? new ceres::HuberLoss(options.robust_loss_sigma) : nullptr, p.data());
+      }
     }
     problem.AddResidualBlock(new BoostPriorResidual(priors, parameterization), nullptr, p.data());
     AddInitialAccelPrior(&problem, priors, &parameterization, p.data());
@@ -685,9 +814,26 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
   // 3. Jacobian, residuals and covariance at the estimate.
   cache.PrepareForEvaluation(true, true);
   if (!cache.valid()) return fail("the boost fit ended on parameters that make no flight");
+  Eigen::Index n_axes = 0;
+  for (size_t i = 0; i < observations.size(); ++i) n_axes += uses_axis(i) ? 1 : 0;
   const Eigen::Index n_rows = 2 * static_cast<Eigen::Index>(observations.size());
-  Eigen::MatrixXd jacobian(n_rows, kNumBoostParams);
-  double chi2 = 0.0, sum_px2 = 0.0;
+  Eigen::MatrixXd jacobian(n_rows + 2 * n_axes, kNumBoostParams);
+  double chi2 = 0.0, sum_px2 = 0.0, axis_chi2 = 0.0;
+  for (size_t i = 0, row = static_cast<size_t>(n_rows); i < observations.size(); ++i) {
+    if (!uses_axis(i)) continue;
+    std::unique_ptr<BoostAxisResidual> residual(axis_residual(i, &cache));
+    double r[2];
+    double j[2 * kNumBoostParams];
+    double* jacobians[1] = {j};
+    const double* parameters[1] = {p.data()};
+    if (!residual->Evaluate(parameters, r, jacobians)) return fail("target behind a camera at the estimate");
+    jacobian.block(static_cast<Eigen::Index>(row), 0, 2, kNumBoostParams) =
+        Eigen::Map<Eigen::Matrix<double, 2, kNumBoostParams, Eigen::RowMajor>>(j);
+    axis_chi2 += r[0] * r[0] + r[1] * r[1];
+    row += 2;
+  }
+  summary.num_plume_axes = static_cast<int>(n_axes);
+  summary.plume_axis_rms_normalized = n_axes > 0 ? std::sqrt(axis_chi2 / static_cast<double>(2 * n_axes)) : 0.0;
   out.residuals_px.resize(observations.size());
   for (size_t i = 0; i < observations.size(); ++i) {
     BoostPixelResidual residual(&cameras[static_cast<size_t>(observations[i].camera_index)], &los, &cache, i,
@@ -704,10 +850,10 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
     out.residuals_px[i] = w.inverse() * Eigen::Vector2d(r[0], r[1]);
     sum_px2 += out.residuals_px[i].squaredNorm();
   }
-  const double dof = std::max(1.0, static_cast<double>(n_rows - kNumBoostParams));
+  const double dof = std::max(1.0, static_cast<double>(n_rows + 2 * n_axes - kNumBoostParams));
   summary.rms_residual_px = std::sqrt(sum_px2 / static_cast<double>(n_rows));
   summary.rms_normalized = std::sqrt(chi2 / static_cast<double>(n_rows));
-  summary.reduced_chi2 = chi2 / dof;
+  summary.reduced_chi2 = (chi2 + axis_chi2) / dof;
   BoostMatrix information = jacobian.transpose() * jacobian;
   for (int i = 0; i < kNumBoostParams; ++i) {
     if (options.priors.sigma[i] > 0.0) {

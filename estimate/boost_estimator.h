@@ -101,8 +101,10 @@ struct BoostOptions {
   // burn-through (T = 0.5), ~25 km.
   double min_flux_fraction = 0.7;
   // Smallest 1-sigma of the burn-out time prior [s] (a detector that claims
-  // less is not believed below this).
-  double min_burnout_sigma_s = 0.01;
+  // less is not believed below this). The sub-frame cut-off's errors are
+  // ~0.001-0.003 s (docs/plume.md); with 0.01 s the fit moved it by 0.02 s
+  // on paper_dark_body.yaml seed 20260101, 57 m and 2 m/s at burn-out.
+  double min_burnout_sigma_s = 0.003;
   // The first fit's burn-out prior [s], and how many combined sigmas its
   // cut-off may differ from the detector's before the detector's prior is
   // left out of the final fit.
@@ -113,6 +115,15 @@ struct BoostOptions {
   // paper_dark_body.yaml releasing it took the median impact error from
   // 2.7 to 6.3 km (docs/boost.md).
   double trusted_burnout_sigma_s = 0.02;
+  // The detector's plume axis (Detection::plume_axis_px) as a measurement
+  // of the plume's length during boost: the model's axis is one e-folding
+  // L = offset / lbar along -velocity, lbar the mean of the detector's
+  // exponential profile cut at plume_axis_profile_lengths (its
+  // PlumeFitOptions::profile_lengths); each camera's axis sigma the robust
+  // spread of consecutive axes, at least plume_axis_min_sigma_px.
+  bool plume_axis = true;
+  double plume_axis_profile_lengths = 4.0;
+  double plume_axis_min_sigma_px = 0.005;
   double robust_loss_sigma = 3.0;  // Huber threshold [sigma]; <= 0: none
   int max_iterations = 100;
   int min_observations_per_camera = 10;
@@ -134,7 +145,9 @@ struct BoostSummary {
   double final_cost = 0.0;
   double rms_residual_px = 0.0;    // per image axis
   double rms_normalized = 0.0;     // whitened, per axis
-  double reduced_chi2 = 0.0;       // of the pixel residuals
+  double reduced_chi2 = 0.0;       // of the pixel and plume-axis residuals
+  int num_plume_axes = 0;          // plume axes fitted (BoostOptions::plume_axis)
+  double plume_axis_rms_normalized = 0.0;  // their whitened residuals, per component
   double covariance_scale = 1.0;   // applied to the covariance
   // Per camera: the factor on the detector's centroid sigmas (the robust
   // spread of the first fit's whitened residuals, when above 1).

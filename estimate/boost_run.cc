@@ -93,6 +93,8 @@ std::string BoostYaml(const BoostRunResult& result) {
   out << YAML::Key << "rms_residual_px" << YAML::Value << s.rms_residual_px;
   out << YAML::Key << "rms_normalized" << YAML::Value << s.rms_normalized;
   out << YAML::Key << "reduced_chi2" << YAML::Value << s.reduced_chi2;
+  out << YAML::Key << "num_plume_axes" << YAML::Value << s.num_plume_axes;
+  out << YAML::Key << "plume_axis_rms_normalized" << YAML::Value << s.plume_axis_rms_normalized;
   out << YAML::Key << "covariance_scale" << YAML::Value << s.covariance_scale;
   out << YAML::Key << "camera_sigma_scale" << YAML::Value << YAML::BeginMap;
   for (size_t c = 0; c < result.cameras.size() && c < s.camera_sigma_scale.size(); ++c) {

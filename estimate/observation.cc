@@ -145,6 +145,7 @@ std::vector<Observation> SelectObservations(const std::vector<Track>& tracks,
       o.pixel = d.pixel;
       o.covariance = d.pixel_covariance;
       o.flux_e = d.flux_e;
+      o.plume_axis_px = d.plume_axis_px;
       out.push_back(o);
     }
   }

@@ -23,6 +23,9 @@ struct Observation {
   // residual so its first component is along the motion, the second across.
   double motion_angle_rad = 0.0;
   double flux_e = 0.0;  // [e-] the detection's flux (0: unknown)
+  // [px] the plume model's image of one e-folding length, body to tail
+  // (Detection::plume_axis_px; zero: none).
+  Eigen::Vector2d plume_axis_px = Eigen::Vector2d::Zero();
 };
 
 // Lower-triangular W = L^-1 (covariance = L L^T): W^T W = covariance^-1.

@@ -56,10 +56,13 @@ TEST(DetectDataset, WritesDetectionsTracksAndBurnout) {
   for (const auto& s : summaries) {
     SCOPED_TRACE(s.camera_id);
     const fs::path cam = dir.path() / s.camera_id;
+    // The columns are a contract: added at the end, never renamed.
     EXPECT_EQ(FirstLine(cam / "detections.csv"),
-              "frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr,flags");
+              "frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr,flags,plume_axis_u_px,"
+              "plume_axis_v_px");
     EXPECT_EQ(FirstLine(cam / "tracks.csv"),
-              "track_id,frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr");
+              "track_id,frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr,plume_axis_u_px,"
+              "plume_axis_v_px");
     EXPECT_EQ(s.tracks, 1);
     const auto tracks = ReadTracksCsv(cam / "tracks.csv", s.camera_id);
     ASSERT_EQ(tracks.size(), 1u);
@@ -182,6 +185,7 @@ TEST(DetectionsCsv, RoundTrip) {
   d.flux_e = 1234.5;
   d.snr = 17.25;
   d.flags = kFlagBlended | kFlagNearEdge;
+  d.plume_axis_px = Eigen::Vector2d(1.25, -0.5);
   f.detections = {d};
   testutil::TempDir dir;
   WriteFileAtomically(dir.path() / "d.csv", DetectionsCsv({f}));
@@ -191,6 +195,24 @@ TEST(DetectionsCsv, RoundTrip) {
   EXPECT_NEAR(back[0].pixel_covariance(0, 1), 0.002, 1e-12);
   EXPECT_NEAR(back[0].pixel_covariance(1, 1), 0.04, 1e-12);
   EXPECT_EQ(back[0].flags, d.flags);
+  EXPECT_EQ(back[0].plume_axis_px, d.plume_axis_px);
+}
+
+// Files written before the plume axis columns existed still read (axis 0).
+TEST(ReadTracksCsv, FilesWithoutThePlumeAxisColumnsRead) {
+  const testutil::TempDir dir;
+  const fs::path path = dir.path() / "tracks.csv";
+  WriteFileAtomically(path,
+                      "track_id,frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr\n"
+                      "1,0,0.0,100.0,200.0,0.03,0.03,0.0,1000,30\n");
+  const auto tracks = ReadTracksCsv(path, "cam");
+  ASSERT_EQ(tracks.size(), 1u);
+  ASSERT_EQ(tracks[0].detections.size(), 1u);
+  EXPECT_EQ(tracks[0].detections[0].plume_axis_px, Eigen::Vector2d::Zero());
+  WriteFileAtomically(path,
+                      "track_id,frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr,plume_axis_u_px,"
+                      "plume_axis_v_px\n1,0,0.0,100.0,200.0,0.03,0.03,0.0,1000,30,1.5,-0.25\n");
+  EXPECT_EQ(ReadTracksCsv(path, "cam")[0].detections[0].plume_axis_px, Eigen::Vector2d(1.5, -0.25));
 }
 
 }  // namespace

@@ -198,7 +198,7 @@ TEST(EstimateBoost, CovarianceIsHonestOverNoisyDraws) {
 
 // The truth simulator's plume: the body moved 1.85 km back along -velocity
 // (the renderer's exponential plume of 2 km e-folding, cut at 4 lengths).
-std::vector<Observation> TruthPlumeObservations(double sigma_px) {
+std::vector<Observation> TruthPlumeObservations(double sigma_px, bool with_axis = false) {
   const auto& world = PaperWorld();
   std::vector<Observation> obs;
   for (const Observation& frame : FrameObservations(0.0, world.truth.BurnoutTime() + 3.0, sigma_px)) {
@@ -213,6 +213,18 @@ std::vector<Observation> TruthPlumeObservations(double sigma_px) {
                                            Eigen::Vector3d(plume), Eigen::Vector3d(s.velocity_ecef),
                                            Eigen::Vector3d(s.acceleration_ecef), world.file.sim.line_of_sight, px));
     o.pixel = Eigen::Vector2d(px[0], px[1]);
+    if (with_axis && frame.t_s < world.truth.BurnoutTime()) {
+      // The detector's plume axis: the image of one 2 km e-folding length.
+      const Eigen::Vector3d tail = s.position_ecef - 2000.0 * s.velocity_ecef.normalized();
+      double pb[2], pt[2];
+      EXPECT_TRUE(PredictPixelFromKinematics(world.cameras[static_cast<size_t>(o.camera_index)], o.t_s,
+                                             Eigen::Vector3d(s.position_ecef), Eigen::Vector3d(s.velocity_ecef),
+                                             Eigen::Vector3d(s.acceleration_ecef), world.file.sim.line_of_sight, pb));
+      EXPECT_TRUE(PredictPixelFromKinematics(world.cameras[static_cast<size_t>(o.camera_index)], o.t_s, tail,
+                                             Eigen::Vector3d(s.velocity_ecef), Eigen::Vector3d(s.acceleration_ecef),
+                                             world.file.sim.line_of_sight, pt));
+      o.plume_axis_px = Eigen::Vector2d(pt[0] - pb[0], pt[1] - pb[1]);
+    }
     obs.push_back(o);
   }
   return obs;
@@ -249,6 +261,39 @@ TEST(EstimateBoost, GenericModelFitsTheTruthVehicleItHasNeverSeen) {
   const Eigen::Vector2d miss = EastNorthOffset(e.impact.geodetic, world.truth.Event("impact").state.position_ecef);
   EXPECT_LT(miss.dot(e.impact.covariance_en.ldlt().solve(miss)), ChiSquareQuantile(2.0, 0.997));
   EXPECT_LT(impact_error_m, 3.0 * e.impact.ellipse.cep50_m);
+}
+
+// The plume axis measures the plume's length: the offset the centroids
+// alone trade with the time along the track (prior 1000 +- 2000 m) comes
+// out at the truth's 1851 m (an exponential of 2 km cut at 4 lengths), and
+// the body at burn-out with it.
+TEST(EstimateBoost, PlumeAxisMeasuresTheOffset) {
+  const auto& world = PaperWorld();
+  const std::vector<Observation> obs = TruthPlumeObservations(0.05, true);
+  const std::vector<PlumeSight> shares(obs.size());
+  const double t_bo = world.truth.BurnoutTime();
+  EstimationConfig config = ParseEstimationConfig(ConfigReader::FromFile(testutil::DataPath("scenarios/paper.yaml")));
+  BoostOptions with = TestOptions(), without = TestOptions();
+  without.plume_axis = false;
+  const sim::TrajectoryState bo = world.truth.Event("burnout").state;
+  double error_m[2];
+  for (int k = 0; k < 2; ++k) {
+    const BoostEstimate e = EstimateBoost(obs, shares, world.cameras, world.file.sim.line_of_sight,
+                                          MakeDynamics(config, world.file.sim), t_bo + 0.125, 0.003,
+                                          k == 0 ? with : without);
+    ASSERT_TRUE(e.summary.IsUsable()) << e.summary.failure;
+    error_m[k] = (e.burnout_state.head<3>() - bo.position_ecef).norm();
+    std::printf("plume axis %s: offset %.1f +- %.1f m, burn-out position error %.1f m, %d axes\n",
+                k == 0 ? "on" : "off", e.parameters[kPlumeOffset], std::sqrt(e.covariance(kPlumeOffset, kPlumeOffset)),
+                error_m[k], e.summary.num_plume_axes);
+    if (k == 0) {
+      EXPECT_GT(e.summary.num_plume_axes, 100);
+      EXPECT_NEAR(e.parameters[kPlumeOffset], 1851.0, 30.0);
+    } else {
+      EXPECT_EQ(e.summary.num_plume_axes, 0);
+    }
+  }
+  EXPECT_LT(error_m[0], 60.0);
 }
 
 // The plume's sight of each detection: during boost the optical depth
