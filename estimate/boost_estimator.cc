@@ -318,6 +318,27 @@ class BoostAxisResidual : public ceres::SizedCostFunction<2, kNumBoostParams> {
   double inv_sigma_;
 };
 
+// The integrated autocorrelation time [samples] of a residual sequence,
+// 1 + 2 sum_k rho_k summed up to the first lag whose autocorrelation is not
+// positive (rho_k = sum x_i x_(i+k) / sum x_i^2, the mean kept: a bias is a
+// correlated error too); 1 for fewer than 4 samples.
+double IntegratedCorrelationTime(const std::vector<double>& x) {
+  const size_t n = x.size();
+  if (n < 4) return 1.0;
+  double c0 = 0.0;
+  for (const double v : x) c0 += v * v;
+  if (!(c0 > 0.0)) return 1.0;
+  double tau = 1.0;
+  for (size_t k = 1; k < n / 2; ++k) {
+    double c = 0.0;
+    for (size_t i = 0; i + k < n; ++i) c += x[i] * x[i + k];
+    const double rho = c / c0;
+    if (!(rho > 0.0)) break;
+    tau += 2.0 * rho;
+  }
+  return tau;
+}
+
 // The mean of an exponential profile cut at K e-foldings, in e-foldings.
 double TruncatedExponentialMean(double k) { return (1.0 - (k + 1.0) * std::exp(-k)) / (1.0 - std::exp(-k)); }
 
@@ -819,6 +840,9 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
   const Eigen::Index n_rows = 2 * static_cast<Eigen::Index>(observations.size());
   Eigen::MatrixXd jacobian(n_rows + 2 * n_axes, kNumBoostParams);
   double chi2 = 0.0, sum_px2 = 0.0, axis_chi2 = 0.0;
+  // Whitened residual sequences per camera and component (pixel u, v and
+  // axis u, v), in time order, for their correlation time.
+  std::vector<std::array<std::vector<double>, 4>> sequences(cameras.size());
   for (size_t i = 0, row = static_cast<size_t>(n_rows); i < observations.size(); ++i) {
     if (!uses_axis(i)) continue;
     std::unique_ptr<BoostAxisResidual> residual(axis_residual(i, &cache));
@@ -830,6 +854,9 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
     jacobian.block(static_cast<Eigen::Index>(row), 0, 2, kNumBoostParams) =
         Eigen::Map<Eigen::Matrix<double, 2, kNumBoostParams, Eigen::RowMajor>>(j);
     axis_chi2 += r[0] * r[0] + r[1] * r[1];
+    auto& seq = sequences[static_cast<size_t>(observations[i].camera_index)];
+    seq[2].push_back(r[0]);
+    seq[3].push_back(r[1]);
     row += 2;
   }
   summary.num_plume_axes = static_cast<int>(n_axes);
@@ -846,6 +873,9 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
     jacobian.block(2 * static_cast<Eigen::Index>(i), 0, 2, kNumBoostParams) =
         Eigen::Map<Eigen::Matrix<double, 2, kNumBoostParams, Eigen::RowMajor>>(j);
     chi2 += r[0] * r[0] + r[1] * r[1];
+    auto& seq = sequences[static_cast<size_t>(observations[i].camera_index)];
+    seq[0].push_back(r[0]);
+    seq[1].push_back(r[1]);
     const Eigen::Matrix2d w = ResidualWhitening(observations[i]);
     out.residuals_px[i] = w.inverse() * Eigen::Vector2d(r[0], r[1]);
     sum_px2 += out.residuals_px[i].squaredNorm();
@@ -870,8 +900,21 @@ BoostEstimate EstimateBoost(const std::vector<Observation>& observations_in,
     return fail("degenerate geometry: the boost fit's information has reciprocal condition " +
                 std::to_string(summary.reciprocal_condition));
   }
+  // A model that is not the truth's leaves residuals correlated in time:
+  // n of them carry the information of n / tau independent ones. The
+  // covariance is scaled by the row-weighted mean of the sequences'
+  // correlation times (when above 1), besides the reduced chi-square.
+  double weighted_tau = 0.0, weight = 0.0;
+  for (const auto& camera_sequences : sequences) {
+    for (const std::vector<double>& x : camera_sequences) {
+      weighted_tau += static_cast<double>(x.size()) * std::max(1.0, IntegratedCorrelationTime(x));
+      weight += static_cast<double>(x.size());
+    }
+  }
+  summary.correlation_time_samples = weight > 0.0 ? weighted_tau / weight : 1.0;
   summary.covariance_scale =
       options.scale_covariance_by_residuals ? std::max(1.0, summary.reduced_chi2) : 1.0;
+  if (options.scale_covariance_by_correlation) summary.covariance_scale *= summary.correlation_time_samples;
   const BoostMatrix scale = parameterization.scale.asDiagonal();
   out.crlb = scale * crlb_scaled * scale;
   out.covariance = summary.covariance_scale * out.crlb;

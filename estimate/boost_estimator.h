@@ -128,6 +128,15 @@ struct BoostOptions {
   int max_iterations = 100;
   int min_observations_per_camera = 10;
   bool scale_covariance_by_residuals = true;
+  // Scale the covariance by the residuals' correlation time too (the
+  // generic model's misfit is correlated over seconds of track; the CRLB is
+  // not scaled). Off: on paper_dark_body.yaml seed 20260101 (tau 19.6
+  // samples) it took the burn-out NEES from 7245 to 365, but the lift-off
+  // sigma from 1.7 to 7.3 s against an error of 2.4 s and the impact CEP50
+  // x 4.4 against an impact error already inside it: the misfit is not
+  // white noise in time but a model error along a few directions, which a
+  // scalar does not place (docs/boost.md).
+  bool scale_covariance_by_correlation = false;
   // ln(beta) of the terminal-phase drag: prior sigma for the impact (as the
   // ballistic fit's drag_log_sigma; 0: beta exact).
   double drag_log_sigma = 0.0;
@@ -149,6 +158,9 @@ struct BoostSummary {
   int num_plume_axes = 0;          // plume axes fitted (BoostOptions::plume_axis)
   double plume_axis_rms_normalized = 0.0;  // their whitened residuals, per component
   double covariance_scale = 1.0;   // applied to the covariance
+  // Row-weighted mean integrated autocorrelation time of the whitened
+  // residuals [samples] (BoostOptions::scale_covariance_by_correlation).
+  double correlation_time_samples = 1.0;
   // Per camera: the factor on the detector's centroid sigmas (the robust
   // spread of the first fit's whitened residuals, when above 1).
   std::vector<double> camera_sigma_scale;

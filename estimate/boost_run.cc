@@ -96,6 +96,7 @@ std::string BoostYaml(const BoostRunResult& result) {
   out << YAML::Key << "num_plume_axes" << YAML::Value << s.num_plume_axes;
   out << YAML::Key << "plume_axis_rms_normalized" << YAML::Value << s.plume_axis_rms_normalized;
   out << YAML::Key << "covariance_scale" << YAML::Value << s.covariance_scale;
+  out << YAML::Key << "correlation_time_samples" << YAML::Value << s.correlation_time_samples;
   out << YAML::Key << "camera_sigma_scale" << YAML::Value << YAML::BeginMap;
   for (size_t c = 0; c < result.cameras.size() && c < s.camera_sigma_scale.size(); ++c) {
     out << YAML::Key << result.cameras[c].id << YAML::Value << s.camera_sigma_scale[c];

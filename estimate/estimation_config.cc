@@ -46,6 +46,8 @@ EstimationConfig ParseEstimationConfig(const ConfigReader& root) {
     c.boost.trusted_burnout_sigma_s =
         b->NumberOr("trusted_burnout_sigma_s", c.boost.trusted_burnout_sigma_s, 0.0, 1e3);
     c.boost.plume_axis = b->BoolOr("plume_axis", c.boost.plume_axis);
+    c.boost.scale_covariance_by_correlation =
+        b->BoolOr("scale_covariance_by_correlation", c.boost.scale_covariance_by_correlation);
     c.boost.min_burnout_sigma_s = b->NumberOr("min_burnout_sigma_s", c.boost.min_burnout_sigma_s, 1e-6, 10.0);
     c.boost.model.kick_duration_s = b->NumberOr("kick_duration_s", c.boost.model.kick_duration_s, 0.5, 120.0);
     c.boost.model.max_step_s = b->NumberOr("max_step_s", c.boost.model.max_step_s, 0.01, 5.0);
