@@ -169,8 +169,10 @@ std::vector<Observation> SelectBoostObservations(const std::vector<Track>& track
     // own glow after burn-out says nothing of it before), seen through the
     // air's optical depth -ln(F / plateau); after the cut-off, the fitted
     // plume's share of the tail's flux.
-    if (dt <= 0.0 && o.flux_e > 0.0 && plateau[c] > 0.0) sight.depth = std::max(0.0, std::log(plateau[c] / o.flux_e));
+    // (Before the cut-off only: a frame between the cut-off and the drop is
+    // fading, not absorbed.)
     const double dc = o.t_s - cut_s[c];
+    if (dc <= 0.0 && o.flux_e > 0.0 && plateau[c] > 0.0) sight.depth = std::max(0.0, std::log(plateau[c] / o.flux_e));
     if (dc > options.tail_skip_s && has_tail[c]) {
       const double plume = tail[c].Plume(dc), body = tail[c].Body(dc);
       sight.share = plume / (plume + body);
