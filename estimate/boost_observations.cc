@@ -95,7 +95,10 @@ bool FitTail(const std::vector<Observation>& observations, const std::vector<siz
   if (!(sw >= 3 && det > 0.0)) return false;
   const double slope = (sw * sty - st * sy) / det;
   if (!(slope < 0.0)) return false;
-  double p[4] = {(sy - slope * st) / sw, std::log(-1.0 / slope), data.back().y - 1.0, 0.0};
+  // (The start inside the bounds below: Ceres refuses an infeasible one.)
+  const double ln_a = (sy - slope * st) / sw;
+  double p[4] = {ln_a, std::clamp(std::log(-1.0 / slope), std::log(0.011), std::log(90.0)),
+                 std::max(data.back().y - 1.0, ln_a + std::log(2e-6)), 0.0};
   ceres::Problem problem;
   for (const TailResidual& d : data) {
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TailResidual, 1, 4>(new TailResidual(d)), nullptr, p);
