@@ -263,6 +263,28 @@ TEST(EstimateBoost, GenericModelFitsTheTruthVehicleItHasNeverSeen) {
   EXPECT_LT(impact_error_m, 3.0 * e.impact.ellipse.cep50_m);
 }
 
+// One track per camera of PaperWorld() holding the observations as
+// detections, each with the flux flux_at(t).
+template <typename Flux>
+std::vector<Track> TracksFromObservations(const std::vector<Observation>& obs, Flux flux_at) {
+  const auto& world = PaperWorld();
+  std::vector<Track> tracks(world.cameras.size());
+  for (size_t c = 0; c < world.cameras.size(); ++c) {
+    tracks[c].track_id = static_cast<int>(c) + 1;
+    tracks[c].camera_id = world.cameras[c].id;
+  }
+  for (const Observation& o : obs) {
+    Detection d;
+    d.camera_id = world.cameras[static_cast<size_t>(o.camera_index)].id;
+    d.t_s = o.t_s;
+    d.pixel = o.pixel;
+    d.pixel_covariance = o.covariance;
+    d.flux_e = flux_at(o.t_s);
+    tracks[static_cast<size_t>(o.camera_index)].detections.push_back(d);
+  }
+  return tracks;
+}
+
 // The plume axis measures the plume's length: the offset the centroids
 // alone trade with the time along the track (prior 1000 +- 2000 m) comes
 // out at the truth's 1851 m (an exponential of 2 km cut at 4 lengths), and
@@ -308,20 +330,8 @@ TEST(SelectBoostObservations, PlumeDepthAndShareFromTheFluxes) {
   auto depth_at = [](double t) { return t < 60.0 ? 0.1 * (60.0 - t) : 0.0; };
   auto plume_at = [&](double t) { return t < kCutS ? kPlateauE * std::exp(-depth_at(t)) : kPlateauE * std::exp(-(t - kCutS) / 0.5); };
   auto glow_at = [&](double t) { return t < kCutS ? 0.0 : kGlowE * std::exp(-0.3 * (t - kCutS)); };
-  std::vector<Track> tracks(world.cameras.size());
-  for (size_t c = 0; c < world.cameras.size(); ++c) {
-    tracks[c].track_id = static_cast<int>(c) + 1;
-    tracks[c].camera_id = world.cameras[c].id;
-  }
-  for (const Observation& o : obs) {
-    Detection d;
-    d.camera_id = world.cameras[static_cast<size_t>(o.camera_index)].id;
-    d.t_s = o.t_s;
-    d.pixel = o.pixel;
-    d.pixel_covariance = o.covariance;
-    d.flux_e = plume_at(o.t_s) + glow_at(o.t_s);
-    tracks[static_cast<size_t>(o.camera_index)].detections.push_back(d);
-  }
+  const std::vector<Track> tracks =
+      TracksFromObservations(obs, [&](double t) { return plume_at(t) + glow_at(t); });
   BoostOptions options;
   options.min_flux_fraction = 0.0;
   std::vector<PlumeSight> sights;
@@ -349,20 +359,7 @@ TEST(SelectBoostObservations, PlumeDepthAndShareFromTheFluxes) {
 TEST(RunBoostEstimation, DoesNotReadTheVehicle) {
   const auto& world = PaperWorld();
   const std::vector<Observation> obs = TruthPlumeObservations(0.05);
-  std::vector<Track> tracks(world.cameras.size());
-  for (size_t c = 0; c < world.cameras.size(); ++c) {
-    tracks[c].track_id = static_cast<int>(c) + 1;
-    tracks[c].camera_id = world.cameras[c].id;
-  }
-  for (const Observation& o : obs) {
-    Detection d;
-    d.camera_id = world.cameras[static_cast<size_t>(o.camera_index)].id;
-    d.t_s = o.t_s;
-    d.pixel = o.pixel;
-    d.pixel_covariance = o.covariance;
-    d.flux_e = 1e6;
-    tracks[static_cast<size_t>(o.camera_index)].detections.push_back(d);
-  }
+  const std::vector<Track> tracks = TracksFromObservations(obs, [](double) { return 1e6; });
   EstimationConfig config = ParseEstimationConfig(ConfigReader::FromFile(testutil::DataPath("scenarios/paper.yaml")));
   BurnoutEstimate burnout{world.truth.BurnoutTime() + 0.125, 0.03};
   const BoostRunResult a = RunBoostEstimation(tracks, world.cameras, burnout, config, world.file.sim);
