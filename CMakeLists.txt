@@ -27,6 +27,9 @@ find_package(Threads REQUIRED)
 find_package(Boost REQUIRED)  # header-only: Boost.Odeint
 pkg_check_modules(GEOGRAPHICLIB REQUIRED IMPORTED_TARGET geographiclib)
 pkg_check_modules(CFITSIO REQUIRED IMPORTED_TARGET cfitsio)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)        # libhdf5-dev (serial)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)  # checksums of the PNG/zlib writers
+pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
 find_package(CLI11 CONFIG REQUIRED)
 
 # Version string baked into datasets and reports.

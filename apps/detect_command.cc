@@ -49,7 +49,7 @@ void AddDetectCommands(CLI::App& app) {
   cmd->add_flag("--fit-sigma", a->fit_sigma, "fit the PSF sigma too");
   cmd->add_option("--limb-exclusion-px", a->limb_exclusion_px,
                   "no sources within this many px of the Earth's limb (cameras with a pose; 0: off)");
-  cmd->add_option("--format", a->format, "frame files to read: auto, png or fits");
+  cmd->add_option("--format", a->format, "frames to read: auto, png, fits or hdf5 (<camera>/frames.h5)");
   cmd->add_option("--camera", a->cameras, "only these camera ids");
   cmd->add_option("--threads", a->threads, "worker threads (0 = all cores)");
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
@@ -73,7 +73,7 @@ void AddDetectCommands(CLI::App& app) {
           throw ConfigError("--frames without --camera-yaml needs --frame-rate-hz > 0");
         }
         const auto files = detect::ListFrames(a->frames, options.format);
-        const cv::Mat1w first = detect::ReadFrame(files.front().path).image;
+        const cv::Mat1w first = detect::ReadFrame(files.front()).image;
         camera.id = "camera";
         camera.width_px = first.cols;
         camera.height_px = first.rows;

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
-// irtrack render SCENARIO.yaml --out DIR [--format png|fits|both]
+// irtrack render SCENARIO.yaml --out DIR [--format png|fits|hdf5|both|LIST]
+//     [--png-compression 0-9] [--fits-compression none|rice|gzip]
 //     [--frames FIRST:LAST] [--every N] [--quiet] [--threads N]
 #include <filesystem>
 #include <iostream>
@@ -57,14 +58,24 @@ void AddRenderCommand(CLI::App& app) {
     long long every = 1;
     bool quiet = false;
     int threads = 0;
+    int png_compression = render::kDefaultPngCompression;
+    std::string fits_compression = "none";
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
-      "render", "Render the scenario's IR frames (16-bit PNG and/or FITS) with their truth");
+      "render", "Render the scenario's IR frames (16-bit PNG, FITS and/or HDF5) with their truth");
   cmd->add_option("scenario", args->scenario, "scenario YAML file (with a render: section)")->required();
   cmd->add_option("--out", args->out, "output directory (must not exist)")->required();
-  cmd->add_option("--format", args->format, "image format: png, fits or both (default png)")
-      ->check(CLI::IsMember({"png", "fits", "both"}));
+  cmd->add_option("--format", args->format,
+                  "image formats: png, fits, hdf5, both (png and fits) or a comma list such as png,hdf5 "
+                  "(default png)");
+  cmd->add_option("--png-compression", args->png_compression,
+                  "PNG compression 0-9: 0 none, 1 Huffman-only (default: fastest, within 1 % of zlib's "
+                  "level 1 size), 2-9 zlib's levels (a few % smaller, 4-40x slower)")
+      ->check(CLI::Range(0, 9));
+  cmd->add_option("--fits-compression", args->fits_compression,
+                  "FITS tile compression: none (default), rice (lossless, ~3x smaller) or gzip")
+      ->check(CLI::IsMember({"none", "rice", "gzip"}));
   cmd->add_option("--frames", args->frames,
                   "frames FIRST:LAST (LAST exclusive; FIRST: or :LAST open-ended, or one FRAME); "
                   "default: all");
@@ -78,8 +89,12 @@ void AddRenderCommand(CLI::App& app) {
     if (!file.render) root.Fail("render", "is required by irtrack render but missing");
     render::DatasetOptions options;
     options.out_dir = args->out;
-    options.write_png = args->format != "fits";
-    options.write_fits = args->format != "png";
+    render::ParseDatasetFormats(args->format, &options);
+    options.png_compression = args->png_compression;
+    options.fits_compression = render::ParseFitsCompression(args->fits_compression);
+    if (options.fits_compression != render::FitsCompression::kNone && !options.write_fits) {
+      throw ConfigError("--fits-compression " + args->fits_compression + ": needs --format fits (or both)");
+    }
     ParseFrames(args->frames, &options);
     options.every = args->every;
     options.threads = args->threads;

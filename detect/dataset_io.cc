@@ -281,7 +281,7 @@ std::vector<FrameDetections> DetectFrames(const std::vector<FrameFile>& files,
       CentroidDetector detector(options.detect);
       for (size_t i = next++; i < n && !failed; i = next++) {
         const FrameFile& file = files[i];
-        LoadedFrame frame = ReadFrame(file.path);
+        LoadedFrame frame = ReadFrame(file);
         if (frame.image.cols != camera.width_px || frame.image.rows != camera.height_px) {
           throw InputError(file.path.string() + ": image is " + std::to_string(frame.image.cols) +
                            "x" + std::to_string(frame.image.rows) + ", camera " + camera.id +

@@ -10,6 +10,7 @@
 #include <map>
 
 #include "core/error.h"
+#include "detect/hdf5_frames.h"
 
 namespace irtrack::detect {
 
@@ -92,6 +93,17 @@ LoadedFrame ReadFits(const fs::path& path) {
   long naxes[3] = {0, 0, 0};
   if (fits_get_img_param(file.get(), 3, &bitpix, &naxis, naxes, &status)) {
     throw InputError(path.string() + ": bad FITS image header: " + FitsMessage(status));
+  }
+  int num_hdus = 0;
+  if (naxis == 0 && fits_get_num_hdus(file.get(), &num_hdus, &status) == 0 && num_hdus > 1) {
+    // An empty primary HDU: a tile-compressed image (or an image extension) follows.
+    int hdu_type = 0;
+    if (fits_movabs_hdu(file.get(), 2, &hdu_type, &status) || hdu_type != IMAGE_HDU) {
+      throw InputError(path.string() + ": the primary HDU is empty and the first extension is not an image");
+    }
+    if (fits_get_img_param(file.get(), 3, &bitpix, &naxis, naxes, &status)) {
+      throw InputError(path.string() + ": bad FITS image header: " + FitsMessage(status));
+    }
   }
   if (naxis != 2 || naxes[0] <= 0 || naxes[1] <= 0) {
     throw InputError(path.string() + ": expected a 2-D FITS image, got NAXIS = " +
@@ -181,13 +193,42 @@ FrameFormat ParseFrameFormat(const std::string& name) {
   if (name == "auto") return FrameFormat::kAuto;
   if (name == "png") return FrameFormat::kPng;
   if (name == "fits") return FrameFormat::kFits;
-  throw ConfigError("--format: must be one of {auto, png, fits}, got '" + name + "'");
+  if (name == "hdf5") return FrameFormat::kHdf5;
+  throw ConfigError("--format: must be one of {auto, png, fits, hdf5}, got '" + name + "'");
 }
+
+LoadedFrame ReadFrame(const FrameFile& frame) {
+  if (frame.slot >= 0) return LoadedFrame{ReadHdf5Frame(frame.path, frame.slot), frame.t_s};
+  return ReadFrame(frame.path);
+}
+
+namespace {
+
+std::vector<FrameFile> ListHdf5(const fs::path& file) {
+  const Hdf5FrameList list = ListHdf5Frames(file);
+  if (list.frame.empty()) throw InputError(file.string() + ": /frames holds no frame");
+  std::vector<FrameFile> frames;
+  for (size_t i = 0; i < list.frame.size(); ++i) {
+    frames.push_back({list.frame[i], file, static_cast<long long>(i), list.t_s[i]});
+  }
+  return frames;
+}
+
+}  // namespace
 
 std::vector<FrameFile> ListFrames(const fs::path& dir, FrameFormat format) {
   std::error_code ec;
+  if (fs::is_regular_file(dir, ec) && IsHdf5Extension(dir)) return ListHdf5(dir);
+  const fs::path beside = dir.parent_path() / (dir.filename().string() + ".h5");
+  if (format == FrameFormat::kHdf5 || (format == FrameFormat::kAuto && !fs::is_directory(dir, ec))) {
+    if (fs::is_regular_file(beside, ec)) return ListHdf5(beside);
+    if (format == FrameFormat::kHdf5) {
+      throw InputError(dir.string() + ": no HDF5 frames (" + beside.string() + " does not exist)");
+    }
+  }
   if (!fs::is_directory(dir, ec)) {
-    throw InputError(dir.string() + ": frame directory does not exist");
+    throw InputError(dir.string() + ": frame directory does not exist (nor " + beside.filename().string() +
+                     " beside it)");
   }
   std::map<long long, fs::path> png, fits;
   for (const fs::directory_entry& entry : fs::directory_iterator(dir, ec)) {
@@ -212,7 +253,7 @@ std::vector<FrameFile> ListFrames(const fs::path& dir, FrameFormat format) {
                      (format == FrameFormat::kAuto ? std::string() : " of the requested format"));
   }
   std::vector<FrameFile> frames;
-  for (const auto& [index, path] : chosen) frames.push_back({index, path});
+  for (const auto& [index, path] : chosen) frames.push_back({index, path, -1, std::nullopt});
   return frames;
 }
 

@@ -13,7 +13,6 @@
 #include <sstream>
 #include <thread>
 
-#include <opencv2/imgcodecs.hpp>
 
 #include "core/config_reader.h"
 #include "core/csv.h"
@@ -21,6 +20,8 @@
 #include "core/output_dir.h"
 #include "core/version.h"
 #include "render/fits_writer.h"
+#include "render/hdf5_writer.h"
+#include "render/png_encoder.h"
 #include "render/progress.h"
 #include "sim/truth_io.h"
 
@@ -38,7 +39,7 @@ std::string FrameName(long long frame, const char* extension) {
   return buffer;
 }
 
-void WriteBytes(const fs::path& path, const std::vector<uchar>& bytes) {
+void WriteBytes(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
   std::ofstream out(path, std::ios::binary);
   if (!out) throw InputError(path.string() + ": cannot open for writing");
   out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
@@ -115,7 +116,12 @@ std::string ManifestYaml(const FrameRenderer& renderer, const DatasetOptions& op
   out << YAML::Key << "formats" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   if (options.write_png) out << "png";
   if (options.write_fits) out << "fits";
+  if (options.write_hdf5) out << "hdf5";
   out << YAML::EndSeq;
+  if (options.write_png) out << YAML::Key << "png_compression" << YAML::Value << options.png_compression;
+  if (options.write_fits) {
+    out << YAML::Key << "fits_compression" << YAML::Value << FitsCompressionName(options.fits_compression);
+  }
   out << YAML::Key << "frames" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "first" << YAML::Value << options.first_frame;
   out << YAML::Key << "end_exclusive" << YAML::Value;
@@ -137,7 +143,10 @@ std::string ManifestYaml(const FrameRenderer& renderer, const DatasetOptions& op
       out << YAML::Key << "first_written" << YAML::Value << frames[i].front();
       out << YAML::Key << "last_written" << YAML::Value << frames[i].back();
     }
-    out << YAML::Key << "frame_files" << YAML::Value << cam.id + "/frames/NNNNNN.{png,fits}";
+    if (options.write_png || options.write_fits) {
+      out << YAML::Key << "frame_files" << YAML::Value << cam.id + "/frames/NNNNNN.{png,fits}";
+    }
+    if (options.write_hdf5) out << YAML::Key << "hdf5_file" << YAML::Value << cam.id + "/frames.h5";
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;
@@ -176,10 +185,26 @@ struct Job {
 };
 
 struct Result {
-  cv::Mat1w pixels;
   FrameTruth truth;
-  std::vector<uchar> png;
+  std::vector<std::uint8_t> hdf5_chunk;
 };
+
+Hdf5TruthRow TruthRow(const FrameTruth& t) {
+  Hdf5TruthRow row;
+  row.frame = t.frame;
+  row.t_s = t.t_s;
+  row.u_px = t.body_px.x();
+  row.v_px = t.body_px.y();
+  row.centroid_u_px = t.centroid_px.x();
+  row.centroid_v_px = t.centroid_px.y();
+  row.signal_e = t.signal_e;
+  row.background_e = t.background_e;
+  row.peak_snr = t.peak_snr;
+  row.in_fov = t.in_fov ? 1 : 0;
+  row.visible = t.visible ? 1 : 0;
+  std::snprintf(row.phase, sizeof(row.phase), "%s", sim::PhaseName(t.phase));
+  return row;
+}
 
 }  // namespace
 
@@ -199,10 +224,31 @@ std::vector<long long> SelectedFrames(const sim::SatelliteCamera& camera,
   return frames;
 }
 
+void ParseDatasetFormats(const std::string& spec, DatasetOptions* options) {
+  options->write_png = options->write_fits = options->write_hdf5 = false;
+  std::stringstream list(spec == "both" ? std::string("png,fits") : spec);
+  std::string name;
+  bool any = false;
+  while (std::getline(list, name, ',')) {
+    if (name == "png") {
+      options->write_png = true;
+    } else if (name == "fits") {
+      options->write_fits = true;
+    } else if (name == "hdf5") {
+      options->write_hdf5 = true;
+    } else {
+      throw ConfigError("--format " + spec + ": '" + name +
+                        "' is not a format (expected png, fits, hdf5, both, or a comma list of png, fits, hdf5)");
+    }
+    any = true;
+  }
+  if (!any) throw ConfigError("--format: empty (expected png, fits, hdf5, both, or a comma list)");
+}
+
 DatasetSummary WriteDataset(const FrameRenderer& renderer, const DatasetOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  if (!options.write_png && !options.write_fits) {
-    throw ConfigError("--format: choose at least one of png, fits");
+  if (!options.write_png && !options.write_fits && !options.write_hdf5) {
+    throw ConfigError("--format: choose at least one of png, fits, hdf5");
   }
   if (options.every < 1) throw ConfigError("--every: must be at least 1, got " + std::to_string(options.every));
   if (options.first_frame < 0) {
@@ -233,9 +279,20 @@ DatasetSummary WriteDataset(const FrameRenderer& renderer, const DatasetOptions&
     YAML::Node extra;
     extra["sensor"] = renderer.SensorYaml(c);
     sensors.push_back(extra);
-    fs::create_directories(root / renderer.camera(c).id / "frames");
+    fs::create_directories(root / renderer.camera(c).id / (options.write_png || options.write_fits ? "frames" : ""));
   }
   sim::WriteSimulation(root, renderer.scenario(), renderer.truth(), renderer.cameras(), sensors);
+  std::vector<std::unique_ptr<Hdf5FrameWriter>> hdf5(renderer.num_cameras());
+  if (options.write_hdf5) {
+    const YAML::Node cameras_yaml = YAML::LoadFile((root / "cameras.yaml").string())["cameras"];
+    for (size_t c = 0; c < renderer.num_cameras(); ++c) {
+      if (frames[c].empty()) continue;
+      const sim::SatelliteCamera& cam = renderer.camera(c);
+      hdf5[c] = std::make_unique<Hdf5FrameWriter>(root / cam.id / "frames.h5", cam.height_px, cam.width_px,
+                                                  static_cast<long long>(frames[c].size()),
+                                                  cameras_yaml[c]);
+    }
+  }
   if (!renderer.scenario().resolved_yaml.empty()) {
     WriteFileAtomically(root / "scenario.yaml", renderer.scenario().resolved_yaml);
   }
@@ -252,10 +309,6 @@ DatasetSummary WriteDataset(const FrameRenderer& renderer, const DatasetOptions&
   bool stop = false;
   std::exception_ptr error;
   std::atomic<size_t> next{0};
-  // Huffman-only coding: noise has no repeated strings to find, so this is
-  // both faster and no larger than the default strategy.
-  const std::vector<int> png_params = {cv::IMWRITE_PNG_COMPRESSION, options.png_compression,
-                                       cv::IMWRITE_PNG_STRATEGY, cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY};
 
   auto worker = [&]() {
     try {
@@ -268,10 +321,19 @@ DatasetSummary WriteDataset(const FrameRenderer& renderer, const DatasetOptions&
           if (stop) return;
         }
         Result r;
-        renderer.RenderInto(jobs[i].camera, jobs[i].frame, &r.pixels, &r.truth);
-        if (options.write_png && !cv::imencode(".png", r.pixels, r.png, png_params)) {
-          throw RuntimeFailure("PNG encoding failed for frame " + std::to_string(jobs[i].frame));
+        cv::Mat1w pixels;
+        renderer.RenderInto(jobs[i].camera, jobs[i].frame, &pixels, &r.truth);
+        // Encoded and written by this thread: the files do not depend on
+        // the order the threads finish in.
+        const fs::path dir = root / renderer.camera(jobs[i].camera).id / "frames";
+        if (options.write_png) {
+          WriteBytes(dir / FrameName(jobs[i].frame, "png"), EncodePng16(pixels, options.png_compression));
         }
+        if (options.write_fits) {
+          WriteFitsU16(dir / FrameName(jobs[i].frame, "fits"), pixels,
+                       FitsCards(renderer, jobs[i].camera, r.truth), options.fits_compression);
+        }
+        if (options.write_hdf5) r.hdf5_chunk = CompressFrameChunk(pixels);
         std::lock_guard<std::mutex> lock(mutex);
         results.emplace(i, std::move(r));
         ready.notify_all();
@@ -319,13 +381,8 @@ DatasetSummary WriteDataset(const FrameRenderer& renderer, const DatasetOptions&
       }
       space.notify_all();
       const size_t c = jobs[i].camera;
-      const sim::SatelliteCamera& cam = renderer.camera(c);
-      const fs::path dir = root / cam.id / "frames";
-      if (options.write_png) WriteBytes(dir / FrameName(jobs[i].frame, "png"), r.png);
-      if (options.write_fits) {
-        WriteFitsU16(dir / FrameName(jobs[i].frame, "fits"), r.pixels, FitsCards(renderer, c, r.truth));
-      }
       const FrameTruth& t = r.truth;
+      if (hdf5[c]) hdf5[c]->Write(t.frame, t.t_s, r.hdf5_chunk, TruthRow(t));
       CsvWriter& csv = truth_csv[c];
       csv.Add(t.frame).Add(t.t_s, 12);
       csv.Add(t.body_px.x(), 10).Add(t.body_px.y(), 10);
@@ -352,6 +409,9 @@ DatasetSummary WriteDataset(const FrameRenderer& renderer, const DatasetOptions&
   }
   join_all();
   progress.Finish();
+  for (std::unique_ptr<Hdf5FrameWriter>& h : hdf5) {
+    if (h) h->Close();
+  }
   for (size_t c = 0; c < renderer.num_cameras(); ++c) {
     WriteFileAtomically(root / renderer.camera(c).id / "truth.csv", truth_csv[c].text());
     summary.cameras[c].median_midcourse_peak_snr = Median(snr[c]);

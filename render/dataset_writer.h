@@ -15,13 +15,18 @@
 //     frame,t_s,u_px,v_px,centroid_u_px,centroid_v_px,signal_e,background_e,
 //     peak_snr,in_fov,visible,phase          (see FrameTruth)
 //   <camera_id>/frames/NNNNNN.png  16-bit grey PNG, frame index zero-padded to 6
-//   <camera_id>/frames/NNNNNN.fits 16-bit FITS (BITPIX 16, BZERO 32768), same counts
+//   <camera_id>/frames/NNNNNN.fits 16-bit FITS (BITPIX 16, BZERO 32768), same counts;
+//                                  tile-compressed (Rice or gzip) with fits_compression
+//   <camera_id>/frames.h5          all the camera's frames, their times and truth
+//                                  (render/hdf5_writer.h)
 //
-// Frames render on `threads` workers (each RenderInto is independent), a
-// bounded window of 2 x threads + 2 finished frames waits for the writer,
-// and the writer (the calling thread) writes them in order, so memory does
-// not grow with the number of frames and the bytes do not depend on the
-// thread count.
+// Frames render on `threads` workers (each RenderInto is independent); the
+// thread that rendered a frame also encodes it (PNG, FITS and the HDF5
+// chunk) and writes its PNG and FITS files. A bounded window of
+// 2 x threads + 2 finished frames waits for the writer (the calling
+// thread), which appends the truth rows and the HDF5 chunks in order, so
+// memory does not grow with the number of frames and the bytes do not
+// depend on the thread count.
 #pragma once
 
 #include <yaml-cpp/yaml.h>
@@ -30,7 +35,9 @@
 #include <string>
 #include <vector>
 
+#include "render/fits_writer.h"
 #include "render/frame_renderer.h"
+#include "render/png_encoder.h"
 
 namespace irtrack::render {
 
@@ -38,12 +45,14 @@ struct DatasetOptions {
   std::filesystem::path out_dir;  // must not exist
   bool write_png = true;
   bool write_fits = false;
+  bool write_hdf5 = false;
   long long first_frame = 0;    // first frame index written
   long long end_frame = -1;     // one past the last; < 0: to each camera's last frame
   long long every = 1;          // write every N-th frame from first_frame
   int threads = 0;              // render workers; 0: all hardware threads
   bool progress = false;        // progress bar on stderr (the caller checks isatty)
-  int png_compression = 1;      // zlib level 0-9 (1: fast; noise barely compresses)
+  int png_compression = kDefaultPngCompression;  // 0-9 (render/png_encoder.h)
+  FitsCompression fits_compression = FitsCompression::kNone;
 };
 
 struct DatasetSummary {
@@ -62,6 +71,10 @@ struct DatasetSummary {
 
 // The truth.csv header (the contract with detect/ and the scoring).
 const std::vector<std::string>& TruthCsvHeader();
+
+// Parses --format: png, fits, hdf5, both (png and fits) or a comma list of
+// png, fits, hdf5. Throws ConfigError naming the option.
+void ParseDatasetFormats(const std::string& spec, DatasetOptions* options);
 
 // The frames of `camera` that `options` selects.
 std::vector<long long> SelectedFrames(const sim::SatelliteCamera& camera,

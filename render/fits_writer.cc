@@ -4,6 +4,7 @@
 #include <fitsio.h>
 
 #include <memory>
+#include <mutex>
 
 #include "core/error.h"
 
@@ -22,8 +23,30 @@ constexpr int kDoubleDigits = -17;
 
 }  // namespace
 
+FitsCompression ParseFitsCompression(const std::string& name) {
+  if (name == "none") return FitsCompression::kNone;
+  if (name == "rice") return FitsCompression::kRice;
+  if (name == "gzip") return FitsCompression::kGzip;
+  throw ConfigError("--fits-compression: must be one of {none, rice, gzip}, got '" + name + "'");
+}
+
+const char* FitsCompressionName(FitsCompression compression) {
+  switch (compression) {
+    case FitsCompression::kRice:
+      return "rice";
+    case FitsCompression::kGzip:
+      return "gzip";
+    case FitsCompression::kNone:
+      break;
+  }
+  return "none";
+}
+
 void WriteFitsU16(const std::filesystem::path& path, const cv::Mat1w& pixels,
-                  const std::vector<FitsCard>& cards) {
+                  const std::vector<FitsCard>& cards, FitsCompression compression) {
+  static std::mutex not_reentrant;
+  std::unique_lock<std::mutex> lock(not_reentrant, std::defer_lock);
+  if (!fits_is_reentrant()) lock.lock();
   const cv::Mat1w data = pixels.isContinuous() ? pixels : pixels.clone();
   int status = 0;
   fitsfile* raw = nullptr;
@@ -36,6 +59,12 @@ void WriteFitsU16(const std::filesystem::path& path, const cv::Mat1w& pixels,
     fits_close_file(f, &ignored);
   };
   std::unique_ptr<fitsfile, decltype(closer)> file(raw, closer);
+  if (compression == FitsCompression::kRice) {
+    fits_set_compression_type(file.get(), RICE_1, &status);
+  } else if (compression == FitsCompression::kGzip) {
+    fits_set_compression_type(file.get(), GZIP_2, &status);
+  }
+  if (status != 0) Fail(path, status);
   long naxes[2] = {data.cols, data.rows};
   if (fits_create_img(file.get(), USHORT_IMG, 2, naxes, &status) != 0) Fail(path, status);
   for (const FitsCard& card : cards) {

@@ -8,10 +8,11 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libceres-dev libyaml-cpp-dev libgeographiclib-dev
-  libcfitsio-dev libopencv-dev libcli11-dev libboost-dev
+  libcfitsio-dev libhdf5-dev libdeflate-dev zlib1g-dev libopencv-dev libcli11-dev libboost-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   openmpi-bin libopenmpi-dev
   libplplot-dev plplot-driver-cairo chromium
+  python3-numpy python3-astropy python3-h5py
 )
 
 missing=()

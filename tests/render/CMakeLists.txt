@@ -7,10 +7,13 @@ target_link_libraries(irtrack_render_testing PUBLIC irtrack_render irtrack_testu
 irtrack_set_common(irtrack_render_testing)
 
 foreach(name counter_rng noise psf clutter fixed_pattern radiometry atmosphere_transmission
-             render_config frame_renderer fits_writer progress dataset_writer)
+             render_config frame_renderer fits_writer progress dataset_writer deflate_huffman
+             png_encoder)
   irtrack_add_test(NAME render/${name}_test SRCS ${name}_test.cc
     DEPS irtrack_render irtrack_render_testing)
 endforeach()
+# The dataset's files are read back with the detector's readers.
+target_link_libraries(render_dataset_writer_test PRIVATE irtrack_detect)
 
 # Same bytes on every instruction set: the renderer built with its
 # multi-versioned kernels (this CPU's best) and built for baseline x86-64.
@@ -36,6 +39,30 @@ set_tests_properties(render/cli_frames PROPERTIES
   FIXTURES_REQUIRED render_cli FIXTURES_SETUP render_cli_dataset LABELS cli
   PASS_REGULAR_EXPRESSION "rendered 6 frames in [0-9.]+ s to ")
 
+# Every format at once, the compressed FITS and HDF5 included: the detector
+# gives the same detections from each (issue 24).
+add_test(NAME render/cli_all_formats
+  COMMAND irtrack render ${paper} --out ${cli_out}/formats --frames 600:606 --format png,fits,hdf5
+          --fits-compression rice)
+set_tests_properties(render/cli_all_formats PROPERTIES
+  FIXTURES_REQUIRED render_cli FIXTURES_SETUP render_cli_formats LABELS cli
+  PASS_REGULAR_EXPRESSION "rendered 12 frames in [0-9.]+ s to ")
+add_test(NAME render/cli_formats_detect_same
+  COMMAND ${CMAKE_COMMAND} -DIRTRACK=$<TARGET_FILE:irtrack> -DDATASET=${cli_out}/formats
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/formats_detect_same.cmake)
+set_tests_properties(render/cli_formats_detect_same PROPERTIES
+  FIXTURES_REQUIRED render_cli_formats LABELS cli)
+add_test(NAME render/cli_bad_fits_compression
+  COMMAND irtrack render ${paper} --out ${cli_out}/bad --frames 0:1 --format png --fits-compression rice)
+set_tests_properties(render/cli_bad_fits_compression PROPERTIES
+  FIXTURES_REQUIRED render_cli LABELS cli
+  PASS_REGULAR_EXPRESSION "--fits-compression rice: needs --format fits")
+add_test(NAME render/cli_bad_format
+  COMMAND irtrack render ${paper} --out ${cli_out}/bad --frames 0:1 --format png,tiff)
+set_tests_properties(render/cli_bad_format PROPERTIES
+  FIXTURES_REQUIRED render_cli LABELS cli
+  PASS_REGULAR_EXPRESSION "--format png,tiff: 'tiff' is not a format")
+
 add_test(NAME render/cli_existing_dir
   COMMAND irtrack render ${paper} --out ${cli_out}/paper --frames 0:1)
 set_tests_properties(render/cli_existing_dir PROPERTIES
@@ -60,7 +87,7 @@ add_test(NAME render/cli_nothing_half_written
   COMMAND ${CMAKE_COMMAND} -DDIR=${cli_out} -DPATTERN=bad* -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_absent.cmake)
 set_tests_properties(render/cli_nothing_half_written PROPERTIES
   FIXTURES_REQUIRED render_cli LABELS cli
-  DEPENDS "render/cli_bad_psf_sigma;render/cli_bad_frames")
+  DEPENDS "render/cli_bad_psf_sigma;render/cli_bad_frames;render/cli_bad_fits_compression;render/cli_bad_format")
 
 # FITS vs PNG in Python (astropy; OpenCV's cv2 or a small PNG reader), and
 # SExtractor on the FITS frames when `source-extractor` is installed.
@@ -81,6 +108,17 @@ if(irtrack_astropy_python)
   set_tests_properties(render/check_fits PROPERTIES
     FIXTURES_REQUIRED render_cli_dataset LABELS cli
     PASS_REGULAR_EXPRESSION "check_fits: OK")
+  execute_process(COMMAND ${irtrack_astropy_python} -c "import h5py"
+                  RESULT_VARIABLE rv_h5py OUTPUT_QUIET ERROR_QUIET)
+  if(rv_h5py EQUAL 0)
+    add_test(NAME render/check_hdf5
+      COMMAND ${irtrack_astropy_python} ${CMAKE_CURRENT_SOURCE_DIR}/check_hdf5.py ${cli_out}/formats)
+    set_tests_properties(render/check_hdf5 PROPERTIES
+      FIXTURES_REQUIRED render_cli_formats LABELS cli
+      PASS_REGULAR_EXPRESSION "check_hdf5: OK")
+  else()
+    message(STATUS "render/check_hdf5 not registered: no h5py (apt-get install python3-h5py)")
+  endif()
 else()
   message(STATUS "render/check_fits not registered: no python3 with astropy (apt-get install python3-astropy)")
 endif()

@@ -56,6 +56,10 @@ def read_png16(path):
             row = line
         elif kind == 2:
             row = (line + previous) & 0xFF
+        elif kind == 1:  # Sub: a running sum per byte of the sample, modulo 256
+            row = np.empty(stride, dtype=np.int32)
+            for phase in range(bpp):
+                row[phase::bpp] = np.cumsum(line[phase::bpp]) & 0xFF
         else:
             row = np.zeros(stride, dtype=np.int32)
             for x in range(stride):

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
 #include "render/dataset_writer.h"
+#include "render/hdf5_writer.h"
 
 #include <fitsio.h>
+#include <hdf5.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -14,6 +16,8 @@
 #include "core/csv.h"
 #include "core/error.h"
 #include "core/output_dir.h"
+#include "detect/frame_io.h"
+#include "detect/hdf5_frames.h"
 #include "sim/truth_io.h"
 #include "tests/render/render_testing.h"
 #include "tests/testutil/testutil.h"
@@ -238,6 +242,137 @@ TEST(WriteDataset, BadSelectionsAreConfigErrorsBeforeAnythingIsWritten) {
   options.write_png = false;
   EXPECT_THROW(WriteDataset(*s.renderer, options), ConfigError);
   EXPECT_FALSE(fs::exists(options.out_dir));
+}
+
+// Every format and compression holds the renderer's counts, read back by
+// the detector's readers (PNG, plain and tile-compressed FITS, HDF5).
+TEST(WriteDataset, EveryFormatHoldsTheSameCounts) {
+  const SmallDataset s = MakeSmall();
+  testutil::TempDir tmp;
+  DatasetOptions options;
+  options.first_frame = s.first;
+  options.end_frame = s.first + 3;
+  std::map<std::string, fs::path> datasets;
+  for (const char* variant : {"png_fits_hdf5", "rice", "gzip", "png0", "png6"}) {
+    const std::string v = variant;
+    options.out_dir = tmp.path() / v;
+    ParseDatasetFormats(v == "png_fits_hdf5" ? "png,fits,hdf5" : (v == "rice" || v == "gzip") ? "fits" : "png",
+                        &options);
+    options.fits_compression = v == "rice"   ? FitsCompression::kRice
+                               : v == "gzip" ? FitsCompression::kGzip
+                                             : FitsCompression::kNone;
+    options.png_compression = v == "png0" ? 0 : v == "png6" ? 6 : kDefaultPngCompression;
+    WriteDataset(*s.renderer, options);
+    datasets[v] = options.out_dir;
+  }
+  const fs::path h5 = datasets["png_fits_hdf5"] / "sat2" / "frames.h5";
+  const std::vector<detect::FrameFile> slices = detect::ListFrames(datasets["png_fits_hdf5"] / "sat2" / "frames",
+                                                                   detect::FrameFormat::kHdf5);
+  ASSERT_EQ(slices.size(), 3u);
+  for (int k = 0; k < 3; ++k) {
+    const long long frame = s.first + k;
+    const Frame truth = s.renderer->Render(1, frame);
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06lld", frame);
+    const std::string stem = std::string("sat2/frames/") + name;
+    const std::map<std::string, fs::path> files = {
+        {"png", datasets["png_fits_hdf5"] / (stem + ".png")},
+        {"fits", datasets["png_fits_hdf5"] / (stem + ".fits")},
+        {"rice", datasets["rice"] / (stem + ".fits")},
+        {"gzip", datasets["gzip"] / (stem + ".fits")},
+        {"png0", datasets["png0"] / (stem + ".png")},
+        {"png6", datasets["png6"] / (stem + ".png")}};
+    for (const auto& [what, path] : files) {
+      const detect::LoadedFrame loaded = detect::ReadFrame(path);
+      EXPECT_EQ(cv::countNonZero(loaded.image != truth.pixels), 0) << what << " frame " << frame;
+      if (what != "png" && what.rfind("png", 0) != 0) {
+        ASSERT_TRUE(loaded.t_s.has_value()) << what;
+        EXPECT_EQ(*loaded.t_s, truth.t_s) << what;
+      }
+    }
+    EXPECT_EQ(slices[k].index, frame);
+    const detect::LoadedFrame slice = detect::ReadFrame(slices[k]);
+    EXPECT_EQ(cv::countNonZero(slice.image != truth.pixels), 0) << "hdf5 frame " << frame;
+    ASSERT_TRUE(slice.t_s.has_value());
+    EXPECT_EQ(*slice.t_s, truth.t_s);
+  }
+  // Compression does what it says: Rice smaller than plain FITS.
+  char name[32];
+  std::snprintf(name, sizeof(name), "%06lld.fits", s.first);
+  EXPECT_LT(fs::file_size(datasets["rice"] / "sat2" / "frames" / name),
+            fs::file_size(datasets["png_fits_hdf5"] / "sat2" / "frames" / name));
+  const YAML::Node manifest = YAML::LoadFile((datasets["rice"] / "manifest.yaml").string());
+  EXPECT_EQ(manifest["fits_compression"].as<std::string>(), "rice");
+  EXPECT_EQ(YAML::LoadFile((datasets["png_fits_hdf5"] / "manifest.yaml").string())["formats"].size(), 3u);
+
+  // The HDF5 file's own tables and attributes.
+  const hid_t file = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  const hid_t truth_set = H5Dopen2(file, "truth", H5P_DEFAULT);
+  ASSERT_GE(truth_set, 0);
+  std::vector<Hdf5TruthRow> rows(3);
+  const hid_t row_type = H5Dget_type(truth_set);
+  EXPECT_EQ(H5Tget_nmembers(row_type), static_cast<int>(TruthCsvHeader().size()));
+  for (size_t c = 0; c < TruthCsvHeader().size(); ++c) {
+    char* member = H5Tget_member_name(row_type, static_cast<unsigned>(c));
+    EXPECT_EQ(std::string(member), TruthCsvHeader()[c]);
+    H5free_memory(member);
+  }
+  H5Tclose(row_type);
+  H5Dclose(truth_set);
+  double fx = 0.0, gain = 0.0;
+  const hid_t fx_attr = H5Aopen(file, "fx_px", H5P_DEFAULT);
+  H5Aread(fx_attr, H5T_NATIVE_DOUBLE, &fx);
+  H5Aclose(fx_attr);
+  const hid_t gain_attr = H5Aopen_by_name(file, "sensor", "gain_e_per_dn", H5P_DEFAULT, H5P_DEFAULT);
+  H5Aread(gain_attr, H5T_NATIVE_DOUBLE, &gain);
+  H5Aclose(gain_attr);
+  EXPECT_EQ(fx, s.cameras[1].intrinsics[0]);
+  EXPECT_EQ(gain, Paper().config.detector.gain_e_per_dn);
+  H5Fclose(file);
+}
+
+TEST(WriteDataset, CompressedAndHdf5BytesDoNotDependOnTheThreadCount) {
+  const SmallDataset s = MakeSmall();
+  testutil::TempDir tmp;
+  DatasetOptions options;
+  ParseDatasetFormats("png,fits,hdf5", &options);
+  options.fits_compression = FitsCompression::kRice;
+  options.first_frame = s.first - 3;
+  options.end_frame = s.first + 5;
+  options.threads = 1;
+  options.out_dir = tmp.path() / "one";
+  WriteDataset(*s.renderer, options);
+  options.threads = 2;
+  options.out_dir = tmp.path() / "two";
+  WriteDataset(*s.renderer, options);
+  int compared = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(tmp.path() / "one")) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path relative = fs::relative(entry.path(), tmp.path() / "one");
+    ASSERT_TRUE(fs::exists(tmp.path() / "two" / relative)) << relative;
+    EXPECT_EQ(Bytes(entry.path()), Bytes(tmp.path() / "two" / relative)) << relative;
+    ++compared;
+  }
+  EXPECT_GE(compared, 2 * 8 * 2 + 2 + 2);
+}
+
+TEST(ParseDatasetFormats, ListsAndBoth) {
+  DatasetOptions options;
+  ParseDatasetFormats("both", &options);
+  EXPECT_TRUE(options.write_png && options.write_fits && !options.write_hdf5);
+  ParseDatasetFormats("hdf5", &options);
+  EXPECT_TRUE(!options.write_png && !options.write_fits && options.write_hdf5);
+  ParseDatasetFormats("fits,hdf5", &options);
+  EXPECT_TRUE(!options.write_png && options.write_fits && options.write_hdf5);
+  try {
+    ParseDatasetFormats("png,jpeg", &options);
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("'jpeg' is not a format"));
+  }
+  EXPECT_THROW(ParseDatasetFormats("", &options), ConfigError);
+  EXPECT_THROW(ParseFitsCompression("lzma"), ConfigError);
 }
 
 TEST(SelectedFrames, ClipsToEachCamerasFrames) {
