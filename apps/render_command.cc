@@ -71,7 +71,7 @@ void AddRenderCommand(CLI::App& app) {
                   "(default png)");
   cmd->add_option("--png-compression", args->png_compression,
                   "PNG compression 0-9: 0 none, 1 Huffman-only (default: fastest, within 1 % of zlib's "
-                  "level 1 size), 2-9 zlib's levels (a few % smaller, 4-40x slower)")
+                  "level 1 size), 2-9 zlib's levels (at most 8 % smaller, 4-160x slower)")
       ->check(CLI::Range(0, 9));
   cmd->add_option("--fits-compression", args->fits_compression,
                   "FITS tile compression: none (default), rice (lossless, ~3x smaller) or gzip")

@@ -3,8 +3,9 @@
 // reference scenario (data/scenarios/paper.yaml), for
 //   RenderMidcourse  a midcourse frame (point target): the goal is <= 3 ms;
 //   RenderBoost      a boost frame (plume: ~100 point sources x smear);
-//   RenderAndPng     render + 16-bit PNG encode + write to a temporary file;
-//   RenderAndFits    render + FITS write;
+//   RenderAndPng/L   render + 16-bit PNG encode at level L + write to a temporary file;
+//   RenderAndFits/C  render + FITS write, C = 0 plain, 1 Rice, 2 gzip;
+//   RenderAndHdf5Chunk render + the HDF5 chunk (shuffle + Huffman-only deflate);
 //   RowNormals       the noise floor alone: 1280 x 960 normals;
 //   Truth            the truth row of a frame (no pixels).
 // Run: build/bench/render_bench [--benchmark_filter=...]
@@ -13,10 +14,11 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <opencv2/imgcodecs.hpp>
 
 #include "core/config_reader.h"
 #include "render/fits_writer.h"
+#include "render/hdf5_writer.h"
+#include "render/png_encoder.h"
 #include "render/frame_renderer.h"
 #include "render/noise.h"
 #include "sim/scenario.h"
@@ -66,23 +68,23 @@ void RenderFrame(benchmark::State& state, bool boost) {
 void BM_RenderMidcourse(benchmark::State& state) { RenderFrame(state, false); }
 void BM_RenderBoost(benchmark::State& state) { RenderFrame(state, true); }
 
+// Render + encode + write one midcourse frame: PNG at the level given
+// (render/png_encoder.h), FITS plain / Rice / gzip, the HDF5 chunk.
 void BM_RenderAndPng(benchmark::State& state) {
   const Fixture& f = Reference();
   const std::filesystem::path path =
       std::filesystem::temp_directory_path() / "irtrack_render_bench.png";
   cv::Mat1w pixels;
-  std::vector<uchar> bytes;
+  std::vector<std::uint8_t> bytes;
   long long frame = f.midcourse_frame;
-  // As WriteDataset encodes.
-  const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, 1, cv::IMWRITE_PNG_STRATEGY,
-                                   cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY};
+  const int level = static_cast<int>(state.range(0));
   for (auto _ : state) {
     f.renderer->RenderInto(0, frame++, &pixels);
-    cv::imencode(".png", pixels, bytes, params);
+    bytes = EncodePng16(pixels, level);
     std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
                                                 static_cast<std::streamsize>(bytes.size()));
   }
-  state.counters["png_mb"] = static_cast<double>(bytes.size()) / 1e6;
+  state.counters["MB_per_frame"] = static_cast<double>(bytes.size()) / 1e6;
   std::filesystem::remove(path);
 }
 
@@ -90,13 +92,31 @@ void BM_RenderAndFits(benchmark::State& state) {
   const Fixture& f = Reference();
   const std::filesystem::path path =
       std::filesystem::temp_directory_path() / "irtrack_render_bench.fits";
+  const FitsCompression compression = state.range(0) == 1   ? FitsCompression::kRice
+                                      : state.range(0) == 2 ? FitsCompression::kGzip
+                                                            : FitsCompression::kNone;
+  state.SetLabel(FitsCompressionName(compression));
   cv::Mat1w pixels;
   long long frame = f.midcourse_frame;
   for (auto _ : state) {
     f.renderer->RenderInto(0, frame++, &pixels);
-    WriteFitsU16(path, pixels, {{"FRAME", frame, "frame index"}});
+    WriteFitsU16(path, pixels, {{"FRAME", frame, "frame index"}}, compression);
   }
+  state.counters["MB_per_frame"] = static_cast<double>(std::filesystem::file_size(path)) / 1e6;
   std::filesystem::remove(path);
+}
+
+void BM_RenderAndHdf5Chunk(benchmark::State& state) {
+  const Fixture& f = Reference();
+  cv::Mat1w pixels;
+  std::vector<std::uint8_t> chunk;
+  long long frame = f.midcourse_frame;
+  for (auto _ : state) {
+    f.renderer->RenderInto(0, frame++, &pixels);
+    chunk = CompressFrameChunk(pixels);
+    benchmark::DoNotOptimize(chunk.data());
+  }
+  state.counters["MB_per_frame"] = static_cast<double>(chunk.size()) / 1e6;
 }
 
 void BM_RowNormals(benchmark::State& state) {
@@ -122,8 +142,9 @@ void BM_Truth(benchmark::State& state) {
 
 BENCHMARK(BM_RenderMidcourse)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderBoost)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_RenderAndPng)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_RenderAndFits)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderAndPng)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Arg(6)->Arg(9)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderAndFits)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderAndHdf5Chunk)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RowNormals)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Truth)->Unit(benchmark::kMicrosecond);
 

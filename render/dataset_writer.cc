@@ -327,7 +327,9 @@ DatasetSummary WriteDataset(const FrameRenderer& renderer, const DatasetOptions&
         // the order the threads finish in.
         const fs::path dir = root / renderer.camera(jobs[i].camera).id / "frames";
         if (options.write_png) {
-          WriteBytes(dir / FrameName(jobs[i].frame, "png"), EncodePng16(pixels, options.png_compression));
+          thread_local std::vector<std::uint8_t> png;
+          EncodePng16(pixels, options.png_compression, &png);
+          WriteBytes(dir / FrameName(jobs[i].frame, "png"), png);
         }
         if (options.write_fits) {
           WriteFitsU16(dir / FrameName(jobs[i].frame, "fits"), pixels,

@@ -8,7 +8,7 @@
 // smooth background; there are no repeated strings for LZ77 to find, and the
 // whole gain is the entropy coding of the bytes. zlib's Z_HUFFMAN_ONLY codes
 // ~120 MB/s on this machine and libdeflate (no Huffman-only mode) ~200 MB/s
-// at its level 1; this coder does ~0.6 GB/s for the same size within 1 %,
+// at its level 1; this coder does ~0.7 GB/s for the same size within 1 %,
 // which is what lets a 2-core machine write PNG and HDF5 datasets at the
 // renderer's speed (issue 24).
 #pragma once

@@ -7,6 +7,7 @@
 #include <mutex>
 
 #include "core/error.h"
+#include "render/rice_coder.h"
 
 namespace irtrack::render {
 
@@ -59,14 +60,42 @@ void WriteFitsU16(const std::filesystem::path& path, const cv::Mat1w& pixels,
     fits_close_file(f, &ignored);
   };
   std::unique_ptr<fitsfile, decltype(closer)> file(raw, closer);
-  if (compression == FitsCompression::kRice) {
-    fits_set_compression_type(file.get(), RICE_1, &status);
-  } else if (compression == FitsCompression::kGzip) {
-    fits_set_compression_type(file.get(), GZIP_2, &status);
-  }
+  // Rice: the tiles coded here (render/rice_coder.h), the table written by
+  // cfitsio with the keywords of the tiled-image convention; gzip: cfitsio's.
+  const bool rice = compression == FitsCompression::kRice;
+  if (compression == FitsCompression::kGzip) fits_set_compression_type(file.get(), GZIP_2, &status);
   if (status != 0) Fail(path, status);
   long naxes[2] = {data.cols, data.rows};
-  if (fits_create_img(file.get(), USHORT_IMG, 2, naxes, &status) != 0) Fail(path, status);
+  if (rice) {
+    if (fits_create_img(file.get(), SHORT_IMG, 0, naxes, &status) != 0) Fail(path, status);
+    char ttype[] = "COMPRESSED_DATA";
+    char tform[] = "1PB";
+    char* ttypes[] = {ttype};
+    char* tforms[] = {tform};
+    if (fits_create_tbl(file.get(), BINARY_TBL, data.rows, 1, ttypes, tforms, nullptr, nullptr, &status) != 0) {
+      Fail(path, status);
+    }
+    int yes = 1;
+    long long bitpix = 16, naxis = 2, cols = data.cols, rows = data.rows, one = 1, block = kRiceBlockSize,
+              bytepix = 2, bzero = 32768;
+    fits_write_key(file.get(), TLOGICAL, "ZIMAGE", &yes, "extension contains compressed image", &status);
+    fits_write_key(file.get(), TLONGLONG, "ZBITPIX", &bitpix, "data type of original image", &status);
+    fits_write_key(file.get(), TLONGLONG, "ZNAXIS", &naxis, "dimension of original image", &status);
+    fits_write_key(file.get(), TLONGLONG, "ZNAXIS1", &cols, "length of original image axis", &status);
+    fits_write_key(file.get(), TLONGLONG, "ZNAXIS2", &rows, "length of original image axis", &status);
+    fits_write_key(file.get(), TLONGLONG, "ZTILE1", &cols, "size of tiles to be compressed", &status);
+    fits_write_key(file.get(), TLONGLONG, "ZTILE2", &one, "size of tiles to be compressed", &status);
+    fits_write_key(file.get(), TSTRING, "ZCMPTYPE", const_cast<char*>("RICE_1"), "compression algorithm", &status);
+    fits_write_key(file.get(), TSTRING, "ZNAME1", const_cast<char*>("BLOCKSIZE"), "compression block size", &status);
+    fits_write_key(file.get(), TLONGLONG, "ZVAL1", &block, "pixels per block", &status);
+    fits_write_key(file.get(), TSTRING, "ZNAME2", const_cast<char*>("BYTEPIX"), "bytes per pixel", &status);
+    fits_write_key(file.get(), TLONGLONG, "ZVAL2", &bytepix, "bytes per pixel", &status);
+    fits_write_key(file.get(), TLONGLONG, "BZERO", &bzero, "offset data range to that of unsigned short", &status);
+    fits_write_key(file.get(), TLONGLONG, "BSCALE", &one, "default scaling factor", &status);
+    if (status != 0) Fail(path, status);
+  } else if (fits_create_img(file.get(), USHORT_IMG, 2, naxes, &status) != 0) {
+    Fail(path, status);
+  }
   for (const FitsCard& card : cards) {
     char* comment = const_cast<char*>(card.comment.c_str());
     char* key = const_cast<char*>(card.key.c_str());
@@ -84,10 +113,27 @@ void WriteFitsU16(const std::filesystem::path& path, const cv::Mat1w& pixels,
     }
     if (status != 0) Fail(path, status);
   }
-  const LONGLONG count = static_cast<LONGLONG>(data.total());
-  if (fits_write_img(file.get(), TUSHORT, 1, count, const_cast<std::uint16_t*>(data.ptr<std::uint16_t>()),
-                     &status) != 0) {
-    Fail(path, status);
+  if (rice) {
+    std::vector<std::int16_t> stored(static_cast<size_t>(data.cols));
+    std::vector<std::uint8_t> tile;
+    tile.reserve(2 * stored.size() + 64);
+    for (int r = 0; r < data.rows; ++r) {
+      const std::uint16_t* row = data.ptr<std::uint16_t>(r);
+      // The stored value of unsigned data: counts - BZERO.
+      for (int u = 0; u < data.cols; ++u) stored[static_cast<size_t>(u)] = static_cast<std::int16_t>(row[u] ^ 0x8000u);
+      tile.clear();
+      AppendRiceTile16(stored.data(), stored.size(), &tile);
+      if (fits_write_col(file.get(), TBYTE, 1, r + 1, 1, static_cast<LONGLONG>(tile.size()), tile.data(),
+                         &status) != 0) {
+        Fail(path, status);
+      }
+    }
+  } else {
+    const LONGLONG count = static_cast<LONGLONG>(data.total());
+    if (fits_write_img(file.get(), TUSHORT, 1, count, const_cast<std::uint16_t*>(data.ptr<std::uint16_t>()),
+                       &status) != 0) {
+      Fail(path, status);
+    }
   }
   fitsfile* done = file.release();
   if (fits_close_file(done, &status) != 0) Fail(path, status);

@@ -81,12 +81,19 @@ std::vector<std::uint8_t> ZlibDeflate(const std::vector<std::uint8_t>& raw, int 
 }  // namespace
 
 std::vector<std::uint8_t> EncodePng16(const cv::Mat1w& pixels, int level) {
+  std::vector<std::uint8_t> png;
+  EncodePng16(pixels, level, &png);
+  return png;
+}
+
+void EncodePng16(const cv::Mat1w& pixels, int level, std::vector<std::uint8_t>* out) {
   if (level < 0 || level > 9) {
     throw ConfigError("png compression must be in [0, 9], got " + std::to_string(level));
   }
   if (pixels.empty()) throw ConfigError("PNG encoding: empty image");
   const std::vector<std::uint8_t>& raw = Scanlines(pixels, level == 0 ? kFilterNone : kFilterSub);
-  std::vector<std::uint8_t> png;
+  std::vector<std::uint8_t>& png = *out;
+  png.clear();
   png.reserve((level == 0 ? raw.size() + raw.size() / 8192 : raw.size() / 2) + 64);
   static const std::uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   png.insert(png.end(), kSignature, kSignature + 8);
@@ -114,7 +121,6 @@ std::vector<std::uint8_t> EncodePng16(const cv::Mat1w& pixels, int level) {
   for (int k = 0; k < 4; ++k) png[length_at + k] = static_cast<std::uint8_t>(size >> (24 - 8 * k));
   PutBigEndian32(libdeflate_crc32(0, png.data() + data_at - 4, size + 4), &png);
   PutChunk("IEND", nullptr, 0, &png);
-  return png;
 }
 
 }  // namespace irtrack::render
