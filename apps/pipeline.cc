@@ -5,7 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
-#include <opencv2/imgcodecs.hpp>
+#include <fstream>
 #include <sstream>
 #include <thread>
 
@@ -21,6 +21,7 @@
 #include "detect/tracker.h"
 #include "estimate/estimate_io.h"
 #include "render/frame_renderer.h"
+#include "render/png_encoder.h"
 #include "render/progress.h"
 #include "sim/truth_io.h"
 
@@ -139,9 +140,11 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
           char name[32];
           std::snprintf(name, sizeof(name), "%06lld.png", k);
           const fs::path path = options.save_frames_dir / run.cameras[c].id / "frames" / name;
-          if (!cv::imwrite(path.string(), pixels, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
-            throw InputError(path.string() + ": cannot write frame");
-          }
+          thread_local std::vector<std::uint8_t> png;
+          render::EncodePng16(pixels, render::kDefaultPngCompression, &png);
+          std::ofstream out(path, std::ios::binary);
+          out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
+          if (!out.flush()) throw InputError(path.string() + ": cannot write frame (disk full?)");
         }
         const long long d = ++done;
         if (d % 64 == 0) progress.Update(d);

@@ -334,27 +334,30 @@ TEST(WriteDataset, EveryFormatHoldsTheSameCounts) {
 
 TEST(WriteDataset, CompressedAndHdf5BytesDoNotDependOnTheThreadCount) {
   const SmallDataset s = MakeSmall();
-  testutil::TempDir tmp;
-  DatasetOptions options;
-  ParseDatasetFormats("png,fits,hdf5", &options);
-  options.fits_compression = FitsCompression::kRice;
-  options.first_frame = s.first - 3;
-  options.end_frame = s.first + 5;
-  options.threads = 1;
-  options.out_dir = tmp.path() / "one";
-  WriteDataset(*s.renderer, options);
-  options.threads = 2;
-  options.out_dir = tmp.path() / "two";
-  WriteDataset(*s.renderer, options);
-  int compared = 0;
-  for (const auto& entry : fs::recursive_directory_iterator(tmp.path() / "one")) {
-    if (!entry.is_regular_file()) continue;
-    const fs::path relative = fs::relative(entry.path(), tmp.path() / "one");
-    ASSERT_TRUE(fs::exists(tmp.path() / "two" / relative)) << relative;
-    EXPECT_EQ(Bytes(entry.path()), Bytes(tmp.path() / "two" / relative)) << relative;
-    ++compared;
+  for (const FitsCompression compression : {FitsCompression::kRice, FitsCompression::kGzip}) {
+    testutil::TempDir tmp;
+    DatasetOptions options;
+    ParseDatasetFormats("png,fits,hdf5", &options);
+    options.fits_compression = compression;
+    options.first_frame = s.first - 3;
+    options.end_frame = s.first + 5;
+    options.threads = 1;
+    options.out_dir = tmp.path() / "one";
+    WriteDataset(*s.renderer, options);
+    options.threads = 2;
+    options.out_dir = tmp.path() / "two";
+    WriteDataset(*s.renderer, options);
+    int compared = 0;
+    for (const auto& entry : fs::recursive_directory_iterator(tmp.path() / "one")) {
+      if (!entry.is_regular_file()) continue;
+      const fs::path relative = fs::relative(entry.path(), tmp.path() / "one");
+      ASSERT_TRUE(fs::exists(tmp.path() / "two" / relative)) << relative;
+      EXPECT_EQ(Bytes(entry.path()), Bytes(tmp.path() / "two" / relative))
+          << relative << " (" << FitsCompressionName(compression) << ")";
+      ++compared;
+    }
+    EXPECT_GE(compared, 2 * 8 * 2 + 2 + 2);
   }
-  EXPECT_GE(compared, 2 * 8 * 2 + 2 + 2);
 }
 
 TEST(ParseDatasetFormats, ListsAndBoth) {
