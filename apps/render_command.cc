@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // irtrack render SCENARIO.yaml --out DIR [--format png|fits|hdf5|both|LIST]
-//     [--png-compression 0-9] [--fits-compression none|rice|gzip]
+//     [--png-compression 0-9] [--fits-compression [none|rice|gzip]]
 //     [--frames FIRST:LAST] [--every N] [--quiet] [--threads N]
 #include <filesystem>
 #include <iostream>
@@ -73,8 +73,12 @@ void AddRenderCommand(CLI::App& app) {
                   "PNG compression 0-9: 0 none, 1 Huffman-only (default: fastest, within 1 % of zlib's "
                   "level 1 size), 2-9 zlib's levels (at most 8 % smaller, 4-160x slower)")
       ->check(CLI::Range(0, 9));
+  // Given without a value: rice, the usual compressed form.
   cmd->add_option("--fits-compression", args->fits_compression,
-                  "FITS tile compression: none (default), rice (lossless, ~3x smaller) or gzip")
+                  "FITS tile compression: none (default), rice (lossless, ~3x smaller; what a bare "
+                  "--fits-compression means) or gzip")
+      ->expected(0, 1)
+      ->default_str("rice")
       ->check(CLI::IsMember({"none", "rice", "gzip"}));
   cmd->add_option("--frames", args->frames,
                   "frames FIRST:LAST (LAST exclusive; FIRST: or :LAST open-ended, or one FRAME); "

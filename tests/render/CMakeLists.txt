@@ -39,11 +39,12 @@ set_tests_properties(render/cli_frames PROPERTIES
   FIXTURES_REQUIRED render_cli FIXTURES_SETUP render_cli_dataset LABELS cli
   PASS_REGULAR_EXPRESSION "rendered 6 frames in [0-9.]+ s to ")
 
-# Every format at once, the compressed FITS and HDF5 included: the detector
-# gives the same detections from each (issue 24).
+# Every format at once, the compressed FITS (a bare --fits-compression:
+# Rice, which check_hdf5.py checks) and HDF5 included: the detector gives the
+# same detections from each (issue 24).
 add_test(NAME render/cli_all_formats
-  COMMAND irtrack render ${paper} --out ${cli_out}/formats --frames 600:606 --format png,fits,hdf5
-          --fits-compression rice)
+  COMMAND irtrack render ${paper} --out ${cli_out}/formats --frames 600:606 --fits-compression
+          --format png,fits,hdf5)
 set_tests_properties(render/cli_all_formats PROPERTIES
   FIXTURES_REQUIRED render_cli FIXTURES_SETUP render_cli_formats LABELS cli
   PASS_REGULAR_EXPRESSION "rendered 12 frames in [0-9.]+ s to ")
