@@ -22,6 +22,7 @@
 #include "core/config_reader.h"
 #include "core/csv.h"
 #include "core/error.h"
+#include "core/threads.h"
 #include "core/output_dir.h"
 #include "detect/scoring.h"
 #include "estimate/impact.h"
@@ -885,24 +886,23 @@ CampaignOutcome RunCampaign(const CampaignDefinition& definition, const fs::path
   size_t finished_local = 0;
   std::string worker_error;  // a bug: RunCampaignJob turns failures into rows
   std::vector<std::thread> pool;
-  for (int t = 0; t < threads && !mine.empty(); ++t) {
-    pool.emplace_back([&]() {
-      while (true) {
-        const size_t i = next.fetch_add(1);
-        if (i >= mine.size()) break;
-        try {
-          std::string lines = RunCampaignJob(definition, mine[i]);
-          std::lock_guard<std::mutex> lock(mutex);
-          results.push_back(std::move(lines));
-        } catch (const std::exception& e) {
-          std::lock_guard<std::mutex> lock(mutex);
-          if (worker_error.empty()) worker_error = "job " + std::to_string(mine[i]) + ": " + e.what();
-          next = mine.size();
-        }
-        ready.notify_one();
+  auto worker = [&]() {
+    while (true) {
+      const size_t i = next.fetch_add(1);
+      if (i >= mine.size()) break;
+      try {
+        std::string lines = RunCampaignJob(definition, mine[i]);
+        std::lock_guard<std::mutex> lock(mutex);
+        results.push_back(std::move(lines));
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (worker_error.empty()) worker_error = "job " + std::to_string(mine[i]) + ": " + e.what();
+        next = mine.size();
       }
-    });
-  }
+      ready.notify_one();
+    }
+  };
+  if (!mine.empty()) StartThreads(threads, worker, [&] { next = mine.size(); }, &pool);
   long long recorded = outcome.jobs_skipped;
   int ranks_finished = 1;  // rank 0 itself, once its own jobs are done (checked below)
   auto record = [&](const std::string& lines) {

@@ -13,6 +13,7 @@
 #include "apps/campaign_mpi.h"
 #include "apps/commands.h"
 #include "core/error.h"
+#include "core/threads.h"
 
 namespace irtrack::apps {
 
@@ -62,11 +63,11 @@ void AddCampaignCommands(CLI::App& app) {
       ->take_all();
   cmd->add_option("--out", args->out,
                   "campaign directory: created, or resumed when it holds the same campaign")
-      ->required();
+      ->required()->check(NonEmpty());
   cmd->add_option("--threads", args->threads,
                   "jobs in parallel, each single-threaded (default: all hardware threads, shared by the MPI ranks "
                   "of a node)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, kMaxThreads));
   cmd->add_option("--shard", args->shard,
                   "I/K: run only the jobs with (combination * runs + run) % K == I (0-based); combine the shard "
                   "directories with irtrack campaign-merge");

@@ -5,10 +5,13 @@
 // irtrack score DATASET_DIR
 #include "apps/detect_command.h"
 
+#include "apps/commands.h"
+
 #include <iostream>
 #include <memory>
 
 #include "core/error.h"
+#include "core/threads.h"
 #include "detect/dataset_io.h"
 #include "detect/scoring.h"
 
@@ -38,20 +41,26 @@ void AddDetectCommands(CLI::App& app) {
       "detect", "Find subpixel centroids in every frame, link them into tracks and find the burn-out");
   cmd->add_option("dataset", a->dataset, "dataset directory written by irtrack render");
   cmd->add_option("--frames", a->frames, "a plain directory of 16-bit <frame>.png/.fits instead");
-  cmd->add_option("--out", a->out, "output directory for --frames (default: the frames directory)");
+  cmd->add_option("--out", a->out, "output directory for --frames (default: the frames directory)")
+      ->check(NonEmpty());
   cmd->add_option("--camera-yaml", a->camera_yaml, "camera description YAML for --frames");
-  cmd->add_option("--frame-rate-hz", a->frame_rate_hz, "frame rate for --frames without a YAML");
-  cmd->add_option("--first-frame-s", a->first_frame_s, "time of frame 0 for --frames [s]");
-  cmd->add_option("--saturation-dn", a->saturation_dn, "saturation level for --frames [DN]");
-  cmd->add_option("--psf-sigma-px", a->psf_sigma_px, "PSF sigma [px] (overrides the camera's)");
-  cmd->add_option("--gain-e-per-dn", a->gain_e_per_dn, "gain [e-/DN] (overrides the camera's)");
-  cmd->add_option("--threshold-snr", a->threshold_snr, "matched-filter detection threshold [sigma]");
+  cmd->add_option("--frame-rate-hz", a->frame_rate_hz, "frame rate for --frames without a YAML")
+      ->check(PositiveFinite());
+  cmd->add_option("--first-frame-s", a->first_frame_s, "time of frame 0 for --frames [s]")->check(AnyFinite());
+  cmd->add_option("--saturation-dn", a->saturation_dn, "saturation level for --frames [DN]")
+      ->check(PositiveFinite());
+  cmd->add_option("--psf-sigma-px", a->psf_sigma_px, "PSF sigma [px] (overrides the camera's)")
+      ->check(PositiveFinite());
+  cmd->add_option("--gain-e-per-dn", a->gain_e_per_dn, "gain [e-/DN] (overrides the camera's)")
+      ->check(PositiveFinite());
+  cmd->add_option("--threshold-snr", a->threshold_snr, "matched-filter detection threshold [sigma]")
+      ->check(PositiveFinite());
   cmd->add_flag("--fit-sigma", a->fit_sigma, "fit the PSF sigma too");
   cmd->add_option("--limb-exclusion-px", a->limb_exclusion_px,
                   "no sources within this many px of the Earth's limb (cameras with a pose; 0: off)");
   cmd->add_option("--format", a->format, "frames to read: auto, png, fits or hdf5 (<camera>/frames.h5)");
   cmd->add_option("--camera", a->cameras, "only these camera ids");
-  cmd->add_option("--threads", a->threads, "worker threads (0 = all cores)");
+  cmd->add_option("--threads", a->threads, "worker threads (0 = all cores)")->check(CLI::Range(0, kMaxThreads));
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a]() {
     detect::DetectRunOptions options;

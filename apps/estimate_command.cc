@@ -43,8 +43,10 @@ void AddEstimateCommands(CLI::App& app) {
   est->add_option("--window", e->window,
                   "ballistic (to the terminal phase, default), all, first:SECONDS, or START:END seconds after burn-out");
   est->add_option("--scenario", e->scenario, "scenario YAML (default: DATASET/scenario.yaml)");
-  est->add_option("--out", e->out, "output file (default: DATASET/estimate.yaml, or estimate_paper.yaml)");
-  est->add_option("--burnout-s", e->burnout_s, "burn-out time [s] instead of the detected one");
+  est->add_option("--out", e->out, "output file (default: DATASET/estimate.yaml, or estimate_paper.yaml)")
+      ->check(NonEmpty());
+  est->add_option("--burnout-s", e->burnout_s, "burn-out time [s] instead of the detected one")
+      ->check(PositiveFinite());
   est->callback([e]() {
     const fs::path dir(e->dataset);
     const DatasetInputs in = LoadDatasetInputs(dir, e->scenario, e->burnout_s);
@@ -85,7 +87,8 @@ void AddEstimateCommands(CLI::App& app) {
   eval->add_option("dataset", v->dataset, "dataset directory")->required();
   eval->add_option("--estimate", v->estimate, "estimate file (default: DATASET/estimate.yaml)");
   eval->add_option("--scenario", v->scenario, "scenario YAML (default: DATASET/scenario.yaml)");
-  eval->add_option("--out", v->out, "report file (default: DATASET/report.yaml, or report_paper.yaml)");
+  eval->add_option("--out", v->out, "report file (default: DATASET/report.yaml, or report_paper.yaml)")
+      ->check(NonEmpty());
   eval->callback([v]() {
     const fs::path dir(v->dataset);
     const fs::path estimate_path = v->estimate.empty() ? dir / "estimate.yaml" : fs::path(v->estimate);

@@ -13,6 +13,7 @@
 
 #include "apps/dataset_inputs.h"
 #include "core/error.h"
+#include "core/threads.h"
 #include "core/output_dir.h"
 #include "core/units.h"
 #include "detect/centroid_detector.h"
@@ -110,8 +111,7 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
     }
   }
 
-  const int threads = options.threads > 0 ? options.threads
-                                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int threads = ResolveThreads(options.threads);
   std::atomic<size_t> next{0};
   std::atomic<long long> done{0};
   std::atomic<long long> render_ns{0}, detect_ns{0};
@@ -159,7 +159,7 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
   // would only oversubscribe the cores.
   cv::setNumThreads(1);
   std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  StartThreads(threads, worker, [&] { next = work.size(); }, &pool);
   for (std::thread& t : pool) t.join();
   progress.Finish();
   if (!first_error.empty()) throw RuntimeFailure("render+detect failed: " + first_error);

@@ -9,6 +9,7 @@
 #include "apps/commands.h"
 #include "apps/scenario_file.h"
 #include "core/error.h"
+#include "core/threads.h"
 #include "render/dataset_writer.h"
 #include "render/frame_renderer.h"
 #include "render/progress.h"
@@ -65,7 +66,7 @@ void AddRenderCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "render", "Render the scenario's IR frames (16-bit PNG, FITS and/or HDF5) with their truth");
   cmd->add_option("scenario", args->scenario, "scenario YAML file (with a render: section)")->required();
-  cmd->add_option("--out", args->out, "output directory (must not exist)")->required();
+  cmd->add_option("--out", args->out, "output directory (must not exist)")->required()->check(NonEmpty());
   cmd->add_option("--format", args->format,
                   "image formats: png, fits, hdf5, both (png and fits) or a comma list such as png,hdf5 "
                   "(default png)");
@@ -86,7 +87,7 @@ void AddRenderCommand(CLI::App& app) {
   cmd->add_option("--every", args->every, "write every N-th frame (default 1)");
   cmd->add_flag("--quiet", args->quiet, "no progress bar and no summary");
   cmd->add_option("--threads", args->threads, "render threads (default: all cores)")
-      ->check(CLI::Range(0, 1024));
+      ->check(CLI::Range(0, kMaxThreads));
   cmd->callback([args]() {
     const ConfigReader root = ConfigReader::FromFile(args->scenario);
     const ScenarioFile file = ParseScenarioFile(root);

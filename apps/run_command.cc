@@ -11,6 +11,7 @@
 #include "apps/pipeline.h"
 #include "apps/scenario_file.h"
 #include "core/error.h"
+#include "core/threads.h"
 #include "core/output_dir.h"
 
 namespace irtrack::apps {
@@ -31,10 +32,12 @@ void AddRunCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "run", "The whole pipeline in one process: simulate, render, detect, track, estimate, evaluate");
   cmd->add_option("scenario", args->scenario, "scenario YAML file")->required();
-  cmd->add_option("--out", args->out, "write the run here (must not exist): truth, detections, tracks, estimates, reports");
+  cmd->add_option("--out", args->out, "write the run here (must not exist): truth, detections, tracks, estimates, reports")
+      ->check(NonEmpty());
   cmd->add_flag("--save-frames", args->save_frames, "also keep the rendered frames (PNG16) under --out");
   cmd->add_option("--every", args->every, "with --save-frames: keep every N-th frame")->check(CLI::PositiveNumber);
-  cmd->add_option("--threads", args->threads, "render+detect workers (default: all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--threads", args->threads, "render+detect workers (default: all cores)")
+      ->check(CLI::Range(0, kMaxThreads));
   cmd->add_option("--window", args->window, "estimation window: ballistic, all, first:SECONDS or START:END");
   cmd->add_option("--method", args->method, "subpixel, paper or both")->check(CLI::IsMember({"subpixel", "paper", "both"}));
   cmd->add_flag("--quiet", args->quiet, "no progress bar");

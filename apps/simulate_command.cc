@@ -20,7 +20,7 @@ void AddSimulateCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "simulate", "Fly the scenario's vehicle and write the truth trajectory, events, cameras and apparent image tracks");
   cmd->add_option("scenario", args->scenario, "scenario YAML file")->required();
-  cmd->add_option("--out", args->out, "output directory (must not exist)")->required();
+  cmd->add_option("--out", args->out, "output directory (must not exist)")->required()->check(NonEmpty());
   cmd->add_flag("--overwrite", args->overwrite, "replace an existing output directory");
   cmd->callback([args]() {
     const ScenarioFile file = LoadScenarioFile(args->scenario);

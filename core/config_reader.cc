@@ -2,6 +2,8 @@
 #include "core/config_reader.h"
 
 #include <Eigen/LU>
+#include <algorithm>
+#include <map>
 
 #include <cmath>
 #include <filesystem>
@@ -37,6 +39,57 @@ ConfigReader ConfigReader::FromFile(const std::string& file) {
   return FromString(text.str(), file);
 }
 
+namespace {
+
+// Levenshtein distance, for "did you mean" (keys are short).
+size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// A typo of `key`: a few edits away, relative to its length.
+bool LooksLike(const std::string& typo, const std::string& key) {
+  const size_t d = EditDistance(typo, key);
+  return d > 0 && d <= std::max<size_t>(1, std::min(typo.size(), key.size()) / 3);
+}
+
+std::string Join(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
+
+// A key given twice in one map is an error (yaml-cpp keeps both and the
+// first would silently win).
+void RejectDuplicateKeys(const YAML::Node& node, const std::string& path, const std::string& file) {
+  if (node.IsMap()) {
+    std::map<std::string, int> seen;
+    for (const auto& entry : node) {
+      const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : std::string();
+      const int line = entry.first.Mark().line + 1;
+      const auto [at, fresh] = seen.emplace(key, line);
+      if (!fresh) {
+        throw ConfigError(file + ":" + std::to_string(line) + ": " + Join(path, key) +
+                          ": duplicate key (first given at line " + std::to_string(at->second) +
+                          "; remove one of them)");
+      }
+      RejectDuplicateKeys(entry.second, Join(path, key), file);
+    }
+  } else if (node.IsSequence()) {
+    for (size_t i = 0; i < node.size(); ++i) {
+      RejectDuplicateKeys(node[i], path + "[" + std::to_string(i) + "]", file);
+    }
+  }
+}
+
+}  // namespace
+
 ConfigReader ConfigReader::FromString(const std::string& text, const std::string& file) {
   YAML::Node root;
   try {
@@ -48,6 +101,7 @@ ConfigReader ConfigReader::FromString(const std::string& text, const std::string
   if (!root.IsMap()) {
     throw ConfigError(file + ": expected a YAML map of keys at the top level");
   }
+  RejectDuplicateKeys(root, "", file);
   return ConfigReader(root, "", file);
 }
 
@@ -80,7 +134,18 @@ bool ConfigReader::Has(const std::string& key) const {
 YAML::Node ConfigReader::Required(const std::string& key) const {
   read_keys_->insert(key);
   const YAML::Node value = node_[key];
-  if (!value || value.IsNull()) FailAt(node_, key, "is required but missing");
+  if (!value || value.IsNull()) {
+    // A misspelling of it is the likely reason: name it.
+    for (const auto& entry : node_) {
+      const std::string given = entry.first.IsScalar() ? entry.first.Scalar() : std::string();
+      if (read_keys_->count(given) == 0 && LooksLike(given, key)) {
+        FailAt(entry.first, key,
+               "is required but missing; '" + given + "' at line " + std::to_string(entry.first.Mark().line + 1) +
+                   " looks like a misspelling of it");
+      }
+    }
+    FailAt(node_, key, "is required but missing");
+  }
   return value;
 }
 
@@ -236,9 +301,19 @@ void ConfigReader::RejectUnknownKeys() const {
   for (const auto& entry : node_) {
     const std::string key = entry.first.Scalar();
     if (read_keys_->count(key) == 0) {
-      std::string known;
-      for (const std::string& k : *read_keys_) known += (known.empty() ? "" : ", ") + k;
-      FailAt(entry.first, key, "unknown key (known here: " + known + ")");
+      std::string known, nearest;
+      size_t best = std::string::npos;
+      for (const std::string& k : *read_keys_) {
+        known += (known.empty() ? "" : ", ") + k;
+        const size_t d = EditDistance(key, k);
+        if (LooksLike(key, k) && d < best) {
+          best = d;
+          nearest = k;
+        }
+      }
+      FailAt(entry.first, key,
+             "unknown key" + (nearest.empty() ? std::string() : "; did you mean '" + nearest + "'?") +
+                 " (known here: " + known + ")");
     }
   }
 }

@@ -18,6 +18,7 @@
 #include "core/config_reader.h"
 #include "core/csv.h"
 #include "core/error.h"
+#include "core/threads.h"
 #include "core/output_dir.h"
 #include "detect/limb_mask.h"
 
@@ -266,8 +267,7 @@ std::vector<FrameDetections> DetectFrames(const std::vector<FrameFile>& files,
   options.Validate();
   const size_t n = files.size();
   std::vector<FrameDetections> results(n);
-  unsigned threads = options.threads > 0 ? static_cast<unsigned>(options.threads)
-                                         : std::max(1u, std::thread::hardware_concurrency());
+  unsigned threads = static_cast<unsigned>(ResolveThreads(options.threads));
   threads = static_cast<unsigned>(std::min<size_t>(threads, std::max<size_t>(1, n)));
   std::atomic<size_t> next{0};
   std::atomic<long long> done{0};
@@ -302,7 +302,7 @@ std::vector<FrameDetections> DetectFrames(const std::vector<FrameFile>& files,
     }
   };
   std::vector<std::thread> pool;
-  for (unsigned t = 0; t < threads; ++t) pool.emplace_back(worker);
+  StartThreads(static_cast<int>(threads), worker, [&] { failed = true; }, &pool);
   for (std::thread& t : pool) t.join();
   if (error) std::rethrow_exception(error);
   return results;

@@ -17,6 +17,7 @@
 #include "core/config_reader.h"
 #include "core/csv.h"
 #include "core/error.h"
+#include "core/threads.h"
 #include "core/output_dir.h"
 #include "core/version.h"
 #include "render/fits_writer.h"
@@ -297,9 +298,7 @@ DatasetSummary WriteDataset(const FrameRenderer& renderer, const DatasetOptions&
     WriteFileAtomically(root / "scenario.yaml", renderer.scenario().resolved_yaml);
   }
 
-  const int threads = options.threads > 0
-                          ? options.threads
-                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const int threads = ResolveThreads(options.threads);
   const size_t window = 2 * static_cast<size_t>(threads) + 2;
   std::mutex mutex;
   std::condition_variable ready;  // a result arrived
@@ -359,7 +358,11 @@ DatasetSummary WriteDataset(const FrameRenderer& renderer, const DatasetOptions&
       if (t.joinable()) t.join();
     }
   };
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  StartThreads(threads, worker, [&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    stop = true;
+    space.notify_all();
+  }, &pool);
 
   DatasetSummary summary;
   std::vector<CsvWriter> truth_csv(renderer.num_cameras(), CsvWriter(TruthCsvHeader()));

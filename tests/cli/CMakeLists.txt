@@ -40,6 +40,12 @@ irtrack_cli_test(NAME simulate_rejects_missing_key EXIT 2
 irtrack_cli_test(NAME simulate_rejects_unknown_key EXIT 2
   SCENARIO ${IRTRACK_CLI_DATA}/unknown_key.yaml
   STDERR "unknown_key\\.yaml:40: line_of_sight\\.aberation: unknown key")
+irtrack_cli_test(NAME simulate_rejects_duplicate_key EXIT 2
+  SCENARIO ${IRTRACK_CLI_DATA}/duplicate_key.yaml
+  STDERR "duplicate_key\\.yaml:66: satellites\\[0\\]\\.camera\\.frame_rate_hz: duplicate key \\(first given at line 64")
+irtrack_cli_test(NAME simulate_names_the_nearest_key EXIT 2
+  SCENARIO ${IRTRACK_CLI_DATA}/unknown_key.yaml
+  STDERR "aberation: unknown key; did you mean 'aberration'\\?")
 irtrack_cli_test(NAME simulate_rejects_wrong_type EXIT 2
   SCENARIO ${IRTRACK_CLI_DATA}/wrong_type.yaml
   STDERR "wrong_type\\.yaml:51: satellites\\[0\\]\\.camera\\.frame_rate_hz: must be a number, got 'fast'")
@@ -72,3 +78,25 @@ irtrack_cli_test(NAME simulate_reports_camera_that_never_sees EXIT 0
   SCENARIO ${IRTRACK_CLI_DATA}/pointed_away.yaml
   STDOUT "camera sat1: [^\n]*target visible in 100\\.0 %.*camera sat2: [^\n]*NEVER SEES THE TARGET"
   FILES "cameras.yaml|sat2/track.csv")
+
+# Option values that would mean "not given" (0, NaN, negative, empty) and
+# thread counts past the cap are refused before any work (issue 21).
+function(irtrack_cli_error NAME REGEX)
+  add_test(NAME cli/${NAME}
+           COMMAND ${CMAKE_COMMAND} -DIRTRACK=$<TARGET_FILE:irtrack> "-DARGS=${ARGN}" -DEXPECT_EXIT=2
+                   "-DREGEX=${REGEX}" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
+  set_tests_properties(cli/${NAME} PROPERTIES LABELS "cli" TIMEOUT 60)
+endfunction()
+set(paper ${PROJECT_SOURCE_DIR}/data/scenarios/paper.yaml)
+irtrack_cli_error(detect_rejects_zero_psf_sigma "--psf-sigma-px: must be > 0, got 0"
+  detect ${IRTRACK_CLI_OUT}/none --psf-sigma-px 0)
+irtrack_cli_error(detect_rejects_nan_gain "--gain-e-per-dn: 'nan' is not a finite number"
+  detect ${IRTRACK_CLI_OUT}/none --gain-e-per-dn nan)
+irtrack_cli_error(estimate_rejects_negative_burnout "--burnout-s: must be > 0, got -5"
+  estimate ${IRTRACK_CLI_OUT}/none --burnout-s -5)
+# (CMake drops the empty argument: CLI11 then reports the value missing.)
+irtrack_cli_error(run_rejects_empty_out "--out: (must not be empty|1 required)" run ${paper} --out "")
+irtrack_cli_error(run_rejects_too_many_threads "--threads: Value 100000 not in range 0 to 1024"
+  run ${paper} --threads 100000)
+irtrack_cli_error(render_rejects_too_many_threads "--threads: Value 5000 not in range 0 to 1024"
+  render ${paper} --out ${IRTRACK_CLI_OUT}/threads --threads 5000)

@@ -211,6 +211,38 @@ TEST(ConfigReader, FailAtAKeyThatExistsUsesItsLine) {
             "demo.yaml:4: vehicle.burn_time_s: must exceed the kick");
 }
 
+TEST(ConfigReader, DuplicateKeysAreErrorsNamingBothLines) {
+  EXPECT_EQ(ErrorOf([] { ConfigReader::FromString("a: 1\nb: 2\na: 3\n", "d.yaml"); }),
+            "d.yaml:3: a: duplicate key (first given at line 1; remove one of them)");
+  // In a nested map and in a map inside a list.
+  EXPECT_EQ(ErrorOf([] {
+              ConfigReader::FromString("cameras:\n  - id: s1\n    frame_rate_hz: 10\n    frame_rate_hz: 20\n",
+                                       "d.yaml");
+            }),
+            "d.yaml:4: cameras[0].frame_rate_hz: duplicate key (first given at line 3; remove one of them)");
+  EXPECT_EQ(ErrorOf([] { ConfigReader::FromString("launch:\n  lat_deg: 1\nlaunch:\n  lat_deg: 2\n", "d.yaml"); }),
+            "d.yaml:3: launch: duplicate key (first given at line 1; remove one of them)");
+  // The same key in different maps is fine.
+  EXPECT_NO_THROW(ConfigReader::FromString("a: {x: 1}\nb: {x: 2}\n", "d.yaml"));
+}
+
+TEST(ConfigReader, AMisspeltKeyIsNamed) {
+  const ConfigReader camera = ConfigReader::FromString("fov_dgr: 1.6\nwidth_px: 1280\n", "c.yaml");
+  // Asked for the right key: the misspelling is named with its line.
+  EXPECT_EQ(ErrorOf([&] { camera.Number("fov_deg", 0.01, 30); }),
+            "c.yaml:1: fov_deg: is required but missing; 'fov_dgr' at line 1 looks like a misspelling of it");
+  // An unknown key gets the nearest known one.
+  const ConfigReader optional = ConfigReader::FromString("widht_px: 1280\n", "c.yaml");
+  optional.IntegerOr("width_px", 640, 1, 100000);
+  optional.IntegerOr("height_px", 480, 1, 100000);
+  EXPECT_THAT(ErrorOf([&] { optional.RejectUnknownKeys(); }),
+              HasSubstr("c.yaml:1: widht_px: unknown key; did you mean 'width_px'?"));
+  // Nothing near: no guess.
+  const ConfigReader far = ConfigReader::FromString("colour: red\n", "c.yaml");
+  far.IntegerOr("width_px", 640, 1, 100000);
+  EXPECT_THAT(ErrorOf([&] { far.RejectUnknownKeys(); }), Not(HasSubstr("did you mean")));
+}
+
 TEST(FormatNumber, ShortestReadableForm) {
   EXPECT_EQ(FormatNumber(45.0), "45");
   EXPECT_EQ(FormatNumber(0.01), "0.01");

@@ -84,9 +84,10 @@ TEST(ParseRenderConfig, TyposAndMissingQuantitiesAreErrors) {
   EXPECT_THAT(ErrorOf(PaperTextWith("    psf_sigma_px: 0.7\n", "    psf_sigma_px: 0.7\n    psf_sigma_pix: 0.7\n")),
               ::testing::HasSubstr("render.optics.psf_sigma_pix: unknown key"));
   EXPECT_THAT(ErrorOf(PaperTextWith("  optics:\n", "  optcs:\n")),
-              ::testing::HasSubstr("render.optics: is required but missing"));
+              ::testing::HasSubstr("render.optics: is required but missing; 'optcs' at line"));
   EXPECT_THAT(ErrorOf(PaperTextWith("render:\n", "rendr:\n")),
-              ::testing::MatchesRegex("paper\\.yaml:[0-9]+: render: is required but missing"));
+              ::testing::MatchesRegex("paper\\.yaml:[0-9]+: render: is required but missing; 'rendr' at line "
+                                      "[0-9]+ looks like a misspelling of it"));
 }
 
 TEST(ParseRenderConfig, SamplingSettingsOverrideDefaults) {
