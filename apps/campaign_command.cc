@@ -55,7 +55,7 @@ void AddCampaignCommands(CLI::App& app) {
       "Monte Carlo campaign / trade study: N seeded runs of the whole pipeline (both methods) for every "
       "combination of the varied keys; resumable, shardable, MPI-parallel");
   cmd->add_option("scenario", args->scenario, "scenario YAML file")->required();
-  cmd->add_option("--runs", args->runs, "seeded runs per combination")->required()->check(CLI::PositiveNumber);
+  cmd->add_option("--runs", args->runs, "seeded runs per combination")->required()->check(PositiveFinite());
   cmd->add_option("--vary", args->vary,
                   "KEY=V1,V2,...: a scenario key by its path (satellites[0].longitude_deg, "
                   "satellites[*].camera.frame_rate_hz, render.optics.psf_sigma_px, estimate.window) and its values; "

@@ -9,6 +9,7 @@
 
 #include "apps/commands.h"
 #include "apps/detect_command.h"
+#include "core/config_reader.h"
 #include "core/error.h"
 #include "core/version.h"
 
@@ -23,6 +24,29 @@ int main(int argc, char** argv) {
   irtrack::apps::AddRunCommand(app);
   irtrack::apps::AddCampaignCommands(app);
   irtrack::apps::AddReportCommand(app);
+  // An unknown command is named, with the nearest one (CLI11 would only
+  // say that a subcommand is required).
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string given = argv[1];
+    std::string names, nearest;
+    size_t best = 3;  // at most two edits away
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+      known = known || sub->get_name() == given;
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+      const size_t d = irtrack::EditDistance(given, sub->get_name());
+      if (d < best) {
+        best = d;
+        nearest = sub->get_name();
+      }
+    }
+    if (!known) {
+      std::cerr << "irtrack: error: unknown command '" << given << "'"
+                << (nearest.empty() ? "" : "; did you mean '" + nearest + "'?") << " (commands: " << names
+                << "; irtrack --help)\n";
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

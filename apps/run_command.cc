@@ -35,7 +35,8 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--out", args->out, "write the run here (must not exist): truth, detections, tracks, estimates, reports")
       ->check(NonEmpty());
   cmd->add_flag("--save-frames", args->save_frames, "also keep the rendered frames (PNG16) under --out");
-  cmd->add_option("--every", args->every, "with --save-frames: keep every N-th frame")->check(CLI::PositiveNumber);
+  cmd->add_option("--every", args->every, "with --save-frames: keep every N-th frame")
+      ->check(PositiveFinite());
   cmd->add_option("--threads", args->threads, "render+detect workers (default: all cores)")
       ->check(CLI::Range(0, kMaxThreads));
   cmd->add_option("--window", args->window, "estimation window: ballistic, all, first:SECONDS or START:END");

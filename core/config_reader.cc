@@ -39,9 +39,6 @@ ConfigReader ConfigReader::FromFile(const std::string& file) {
   return FromString(text.str(), file);
 }
 
-namespace {
-
-// Levenshtein distance, for "did you mean" (keys are short).
 size_t EditDistance(const std::string& a, const std::string& b) {
   std::vector<size_t> row(b.size() + 1);
   for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
@@ -56,6 +53,8 @@ size_t EditDistance(const std::string& a, const std::string& b) {
   }
   return row[b.size()];
 }
+
+namespace {
 
 // A typo of `key`: a few edits away, relative to its length.
 bool LooksLike(const std::string& typo, const std::string& key) {

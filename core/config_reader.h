@@ -89,6 +89,9 @@ class ConfigReader {
   std::shared_ptr<std::set<std::string>> read_keys_;
 };
 
+// Levenshtein distance, for "did you mean" hints.
+size_t EditDistance(const std::string& a, const std::string& b);
+
 // Formats a number for messages without trailing noise (45, 0.01, 1e-09).
 std::string FormatNumber(double x);
 

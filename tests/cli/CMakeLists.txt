@@ -100,3 +100,6 @@ irtrack_cli_error(run_rejects_too_many_threads "--threads: Value 100000 not in r
   run ${paper} --threads 100000)
 irtrack_cli_error(render_rejects_too_many_threads "--threads: Value 5000 not in range 0 to 1024"
   render ${paper} --out ${IRTRACK_CLI_OUT}/threads --threads 5000)
+irtrack_cli_error(unknown_command_is_named "unknown command 'rnu'; did you mean 'run'\\?" rnu ${paper})
+irtrack_cli_error(campaign_rejects_zero_runs "--runs: must be > 0, got 0"
+  campaign ${paper} --runs 0 --out ${IRTRACK_CLI_OUT}/campaign_zero)
