@@ -122,8 +122,18 @@ void WriteCameraOutputs(const fs::path& out_dir, const std::string& camera_id,
   WriteFileAtomically(out_dir / "burnout.yaml", BurnoutYaml(camera_id, burnout));
 }
 
+// What a camera's run writes, kept until every camera has succeeded.
+struct CameraOutputs {
+  fs::path dir;
+  std::string camera_id;
+  std::vector<FrameDetections> frames;
+  std::vector<Track> tracks;
+  BurnoutEstimate burnout;
+  void Write() const { WriteCameraOutputs(dir, camera_id, frames, tracks, burnout); }
+};
+
 CameraDetectSummary RunCamera(const std::vector<FrameFile>& files, const CameraDescription& camera,
-                              const fs::path& out_dir, const DetectRunOptions& options) {
+                              const fs::path& out_dir, const DetectRunOptions& options, CameraOutputs* outputs) {
   CameraDetectSummary summary;
   summary.camera_id = camera.id;
   summary.missing_frames = MissingFrames(files);
@@ -133,20 +143,24 @@ CameraDetectSummary RunCamera(const std::vector<FrameFile>& files, const CameraD
               << Ranges(summary.missing_frames) << "): treated as gaps\n";
   }
   const auto start = std::chrono::steady_clock::now();
-  const std::vector<FrameDetections> frames = DetectFrames(files, camera, options);
+  outputs->dir = out_dir;
+  outputs->camera_id = camera.id;
+  outputs->frames = DetectFrames(files, camera, options);
+  const std::vector<FrameDetections>& frames = outputs->frames;
   Tracker tracker(camera.id, options.tracker);
   for (const FrameDetections& f : frames) {
     tracker.AddFrame(f.frame_index, f.t_s, f.detections);
     summary.detections += static_cast<long long>(f.detections.size());
   }
-  const std::vector<Track> tracks = tracker.Tracks();
+  outputs->tracks = tracker.Tracks();
+  const std::vector<Track>& tracks = outputs->tracks;
   BurnoutOptions burnout = options.burnout;
   if (!(burnout.integration_time_s > 0.0)) burnout.integration_time_s = camera.integration_time_s;
   summary.burnout = EstimateBurnout(tracks, burnout);
+  outputs->burnout = summary.burnout;
   summary.frames = static_cast<long long>(frames.size());
   summary.tracks = static_cast<long long>(tracks.size());
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  WriteCameraOutputs(out_dir, camera.id, frames, tracks, summary.burnout);
   return summary;
 }
 
@@ -323,7 +337,10 @@ std::vector<CameraDetectSummary> DetectDataset(const fs::path& dataset_dir,
                         (dataset_dir / "cameras.yaml").string());
     }
   }
-  std::vector<CameraDetectSummary> summaries;
+  // Every camera's frames are listed before any is detected, and nothing is
+  // written until every camera has succeeded: a failure leaves no camera's
+  // outputs half-updated (issue 21).
+  std::vector<std::pair<CameraDescription, std::vector<FrameFile>>> work;
   for (const CameraDescription& described : cameras) {
     if (!options.cameras.empty() &&
         std::find(options.cameras.begin(), options.cameras.end(), described.id) ==
@@ -331,10 +348,14 @@ std::vector<CameraDetectSummary> DetectDataset(const fs::path& dataset_dir,
       continue;
     }
     const CameraDescription camera = WithOverrides(described, options);
-    const fs::path camera_dir = dataset_dir / camera.id;
-    const std::vector<FrameFile> files = ListFrames(camera_dir / "frames", options.format);
-    summaries.push_back(RunCamera(files, camera, camera_dir, options));
+    work.emplace_back(camera, ListFrames(dataset_dir / camera.id / "frames", options.format));
   }
+  std::vector<CameraDetectSummary> summaries;
+  std::vector<CameraOutputs> outputs(work.size());
+  for (size_t i = 0; i < work.size(); ++i) {
+    summaries.push_back(RunCamera(work[i].second, work[i].first, dataset_dir / work[i].first.id, options, &outputs[i]));
+  }
+  for (const CameraOutputs& out : outputs) out.Write();
   return summaries;
 }
 
@@ -344,7 +365,10 @@ CameraDetectSummary DetectFrameDirectory(const fs::path& frames_dir,
   options.Validate();
   const CameraDescription cam = WithOverrides(camera, options);
   const std::vector<FrameFile> files = ListFrames(frames_dir, options.format);
-  return RunCamera(files, cam, out_dir, options);
+  CameraOutputs outputs;
+  const CameraDetectSummary summary = RunCamera(files, cam, out_dir, options, &outputs);
+  outputs.Write();
+  return summary;
 }
 
 std::string DetectionsCsv(const std::vector<FrameDetections>& frames) {

@@ -80,6 +80,33 @@ TEST(DetectDataset, WritesDetectionsTracksAndBurnout) {
               0.037 + fits_tracks[0].detections.front().frame_index / 10.0, 1e-9);
 }
 
+// A corrupt frame in the second camera: an error naming it, and the first
+// camera's outputs are not written either (no half-updated dataset).
+TEST(DetectDataset, AFailingCameraWritesNothingForAnyCamera) {
+  testutil::TempDir dir;
+  testing::SyntheticDatasetSpec spec;
+  testing::SyntheticCamera b;
+  b.id = "fitscam";
+  b.fits = true;
+  spec.cameras.push_back(b);
+  testing::WriteSyntheticDataset(dir.path(), spec);
+  fs::path victim;
+  for (const auto& entry : fs::directory_iterator(dir.path() / "fitscam" / "frames")) victim = entry.path();
+  ASSERT_FALSE(victim.empty());
+  std::ofstream(victim, std::ios::trunc) << "not a FITS file";
+  try {
+    DetectDataset(dir.path(), Quiet(2));
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(victim.filename().string()));
+  }
+  for (const char* camera : {"cam", "fitscam"}) {
+    for (const char* file : {"detections.csv", "tracks.csv", "burnout.yaml"}) {
+      EXPECT_FALSE(fs::exists(dir.path() / camera / file)) << camera << "/" << file;
+    }
+  }
+}
+
 TEST(DetectDataset, OutputDoesNotDependOnThreads) {
   testutil::TempDir one, two;
   testing::SyntheticDatasetSpec spec;
