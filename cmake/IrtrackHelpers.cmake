@@ -13,8 +13,18 @@ function(irtrack_set_common target)
   if(IRTRACK_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
+  if(IRTRACK_FUZZ)
+    # Coverage for libFuzzer and the sanitizers in every library the targets link.
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                                              -DEIGEN_MALLOC_ALREADY_ALIGNED=1)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
   if(IRTRACK_SANITIZE)
-    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
+    # EIGEN_MALLOC_ALREADY_ALIGNED: under ASan Eigen stops trusting malloc's
+    # 16-byte alignment and frees with its own offset scheme, which breaks on
+    # matrices allocated inside the prebuilt libceres (which trusts malloc).
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                              -DEIGEN_MALLOC_ALREADY_ALIGNED=1)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
 endfunction()

@@ -225,10 +225,13 @@ TEST(CentroidDetector, PairedSnrRowsMatchThePortableLoop) {
       internal::SnrRowPairForTesting(true, row0, row1, half.data(), radius, b0.data(), b1.data(),
                                      fb, q0.data(), q1.data(), fq, inf.data(), 4.0f, width,
                                      slow0.data(), slow1.data(), slow_max);
+      // To rounding of the sums of inputs up to 3000: the portable loop's
+      // order of additions is the compiler's (at -O1, the sanitizer build,
+      // it differs from the kernel's by up to 1.2e-5 here).
       for (int x = 0; x < width; ++x) {
-        ASSERT_NEAR(fast0[x], slow0[x], 1e-5f * (1.0f + std::fabs(slow0[x])))
+        ASSERT_NEAR(fast0[x], slow0[x], 3e-5f * (1.0f + std::fabs(slow0[x])))
             << "width " << width << " radius " << radius << " x " << x;
-        ASSERT_NEAR(fast1[x], slow1[x], 1e-5f * (1.0f + std::fabs(slow1[x])))
+        ASSERT_NEAR(fast1[x], slow1[x], 3e-5f * (1.0f + std::fabs(slow1[x])))
             << "width " << width << " radius " << radius << " x " << x;
       }
       EXPECT_EQ(fast_max[0], *std::max_element(fast0.begin(), fast0.end()));
