@@ -78,6 +78,57 @@ cv::Mat1w ReadPng16(const fs::path& path) {
   return cv::Mat1w(image);
 }
 
+namespace {
+
+// The tile-compression keys cfitsio's decoders trust: a Rice BYTEPIX of 3,
+// say, crashes cfitsio 4.2's fits_rdecomp (found by fuzz/frame_readers).
+// Values the convention allows: BLOCKSIZE 16 or 32, BYTEPIX 1, 2, 4 or 8,
+// tiles of at least one pixel within the image.
+void CheckCompressionKeys(fitsfile* file, const fs::path& path) {
+  int status = 0;
+  char type[FLEN_VALUE] = {0};
+  if (fits_read_key(file, TSTRING, "ZCMPTYPE", type, nullptr, &status)) {
+    throw InputError(path.string() + ": compressed image without ZCMPTYPE");
+  }
+  long long znaxis = 0;
+  status = 0;
+  fits_read_key(file, TLONGLONG, "ZNAXIS", &znaxis, nullptr, &status);
+  if (status != 0 || znaxis != 2) {
+    throw InputError(path.string() + ": compressed image: ZNAXIS must be 2, got " + std::to_string(znaxis));
+  }
+  for (int axis = 1; axis <= 2; ++axis) {
+    long long length = 0, tile = 1;
+    status = 0;
+    fits_read_key(file, TLONGLONG, ("ZNAXIS" + std::to_string(axis)).c_str(), &length, nullptr, &status);
+    if (status != 0 || length <= 0 || length > (1 << 20)) {
+      throw InputError(path.string() + ": compressed image: bad ZNAXIS" + std::to_string(axis));
+    }
+    status = 0;
+    if (fits_read_key(file, TLONGLONG, ("ZTILE" + std::to_string(axis)).c_str(), &tile, nullptr, &status) == 0 &&
+        (tile < 1 || tile > length)) {
+      throw InputError(path.string() + ": compressed image: ZTILE" + std::to_string(axis) + " = " +
+                       std::to_string(tile) + " is outside [1, ZNAXIS" + std::to_string(axis) + "]");
+    }
+  }
+  for (int i = 1; i <= 9; ++i) {
+    char name[FLEN_VALUE] = {0};
+    status = 0;
+    if (fits_read_key(file, TSTRING, ("ZNAME" + std::to_string(i)).c_str(), name, nullptr, &status) != 0) break;
+    long long value = 0;
+    status = 0;
+    fits_read_key(file, TLONGLONG, ("ZVAL" + std::to_string(i)).c_str(), &value, nullptr, &status);
+    const std::string key = name;
+    const bool bad = status != 0 || (key == "BLOCKSIZE" && value != 16 && value != 32) ||
+                     (key == "BYTEPIX" && value != 1 && value != 2 && value != 4 && value != 8);
+    if (bad) {
+      throw InputError(path.string() + ": compressed image: " + key + " = " + std::to_string(value) +
+                       " is not allowed by the tiled-image convention");
+    }
+  }
+}
+
+}  // namespace
+
 LoadedFrame ReadFits(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) {
@@ -101,6 +152,7 @@ LoadedFrame ReadFits(const fs::path& path) {
     if (fits_movabs_hdu(file.get(), 2, &hdu_type, &status) || hdu_type != IMAGE_HDU) {
       throw InputError(path.string() + ": the primary HDU is empty and the first extension is not an image");
     }
+    if (fits_is_compressed_image(file.get(), &status)) CheckCompressionKeys(file.get(), path);
     if (fits_get_img_param(file.get(), 3, &bitpix, &naxis, naxes, &status)) {
       throw InputError(path.string() + ": bad FITS image header: " + FitsMessage(status));
     }

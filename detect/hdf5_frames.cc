@@ -41,9 +41,14 @@ struct OpenFile {
   throw InputError(path.string() + ": " + what);
 }
 
+std::map<std::string, std::unique_ptr<OpenFile>>& OpenFiles() {
+  static std::map<std::string, std::unique_ptr<OpenFile>> files;
+  return files;
+}
+
 // Under the lock: the file's handles, opened once per process.
 OpenFile& Open(const fs::path& path) {
-  static std::map<std::string, std::unique_ptr<OpenFile>> files;
+  std::map<std::string, std::unique_ptr<OpenFile>>& files = OpenFiles();
   const std::string key = fs::absolute(path).lexically_normal().string();
   auto found = files.find(key);
   if (found != files.end()) return *found->second;
@@ -105,6 +110,11 @@ bool ReadVector(hid_t file, const char* name, hid_t memory_type, long long count
 }
 
 }  // namespace
+
+void CloseHdf5Frames() {
+  std::lock_guard<std::mutex> lock(Hdf5Lock());
+  OpenFiles().clear();
+}
 
 bool IsHdf5Extension(const fs::path& path) {
   std::string ext = path.extension().string();

@@ -30,6 +30,10 @@ Hdf5FrameList ListHdf5Frames(const std::filesystem::path& path);
 // Slice `slot` (0-based) of /frames. Throws InputError naming the file.
 cv::Mat1w ReadHdf5Frame(const std::filesystem::path& path, long long slot);
 
+// Closes the files the readers keep open (each is opened once per process,
+// on first use); the next read opens it afresh.
+void CloseHdf5Frames();
+
 // True for .h5, .hdf5, .he5.
 bool IsHdf5Extension(const std::filesystem::path& path);
 

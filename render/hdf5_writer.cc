@@ -161,11 +161,13 @@ Hdf5FrameWriter::Hdf5FrameWriter(const fs::path& path, int rows, int cols, long 
   WriteStringAttribute(frames_, "units", "DN (16-bit counts)");
   if (camera.IsMap()) {
     WriteAttributes(file_, camera, path);
-    if (camera["sensor"].IsMap()) {
+    // (A const node's missing key is an invalid node: test it before its type.)
+    const YAML::Node sensor = camera["sensor"];
+    if (sensor && sensor.IsMap()) {
       const Handle gcpl = Untimed(H5P_GROUP_CREATE);
       Handle group{H5Gcreate2(file_, "sensor", H5P_DEFAULT, gcpl.id, H5P_DEFAULT), H5Gclose};
       Check(group.id, "cannot create /sensor");
-      WriteAttributes(group.id, camera["sensor"], path);
+      WriteAttributes(group.id, sensor, path);
     }
   }
   WriteStringAttribute(file_, "pixel_convention",

@@ -120,6 +120,15 @@ TEST(ReadFits, BadFilesAreClearErrors) {
   EXPECT_THAT(ErrorOf([&] { ReadFrame(dir.path() / "frame.tif"); }), HasSubstr("unknown frame format"));
 }
 
+// Found by fuzz/frame_readers: a Rice-compressed image with BYTEPIX = 3
+// crashed cfitsio 4.2's decoder (SEGV in fits_rdecomp); the keys the
+// decoders trust are checked first.
+TEST(ReadFits, CompressionKeysOutsideTheConventionAreRefusedBeforeDecoding) {
+  const std::string path = testutil::SourcePath("tests/data/detect/fuzz/rice_bytepix3.fits");
+  EXPECT_THAT(ErrorOf([&] { ReadFits(path); }),
+              HasSubstr("rice_bytepix3.fits: compressed image: BYTEPIX = 3 is not allowed by the tiled-image convention"));
+}
+
 TEST(ListFrames, ParsesAnyPaddingAndFindsGaps) {
   testutil::TempDir dir;
   const cv::Mat1w image = Ramp(4, 4);
