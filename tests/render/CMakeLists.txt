@@ -53,6 +53,17 @@ add_test(NAME render/cli_formats_detect_same
           -P ${CMAKE_CURRENT_SOURCE_DIR}/formats_detect_same.cmake)
 set_tests_properties(render/cli_formats_detect_same PROPERTIES
   FIXTURES_REQUIRED render_cli_formats LABELS cli)
+# And plain FITS against PNG.
+add_test(NAME render/cli_plain_formats
+  COMMAND irtrack render ${paper} --out ${cli_out}/plain_formats --frames 600:606 --format both)
+set_tests_properties(render/cli_plain_formats PROPERTIES
+  FIXTURES_REQUIRED render_cli FIXTURES_SETUP render_cli_plain_formats LABELS cli
+  PASS_REGULAR_EXPRESSION "rendered 12 frames in [0-9.]+ s to ")
+add_test(NAME render/cli_plain_formats_detect_same
+  COMMAND ${CMAKE_COMMAND} -DIRTRACK=$<TARGET_FILE:irtrack> -DDATASET=${cli_out}/plain_formats
+          -DFORMATS=png,fits -P ${CMAKE_CURRENT_SOURCE_DIR}/formats_detect_same.cmake)
+set_tests_properties(render/cli_plain_formats_detect_same PROPERTIES
+  FIXTURES_REQUIRED render_cli_plain_formats LABELS cli)
 add_test(NAME render/cli_bad_fits_compression
   COMMAND irtrack render ${paper} --out ${cli_out}/bad --frames 0:1 --format png --fits-compression rice)
 set_tests_properties(render/cli_bad_fits_compression PROPERTIES

@@ -1,9 +1,14 @@
 # SPDX-License-Identifier: MIT
-# cmake -DIRTRACK=... -DDATASET=DIR -P formats_detect_same.cmake
-# Runs `irtrack detect DIR --format F` for png, fits and hdf5 on a dataset
-# holding all three and checks that each camera's detections.csv and
-# tracks.csv are the same bytes for every format (issue 24).
-foreach(format png fits hdf5)
+# cmake -DIRTRACK=... -DDATASET=DIR [-DFORMATS=png,fits] -P formats_detect_same.cmake
+# Runs `irtrack detect DIR --format F` for each format (default png, fits and
+# hdf5) on a dataset holding them and checks that each camera's
+# detections.csv and tracks.csv are the same bytes for every format (issue 24).
+if(NOT DEFINED FORMATS)
+  set(FORMATS png,fits,hdf5)
+endif()
+string(REPLACE "," ";" FORMATS "${FORMATS}")
+list(GET FORMATS 0 first)
+foreach(format ${FORMATS})
   execute_process(COMMAND ${IRTRACK} detect ${DATASET} --format ${format} --quiet
                   RESULT_VARIABLE rv OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rv EQUAL 0)
@@ -18,13 +23,13 @@ foreach(format png fits hdf5)
 endforeach()
 foreach(camera sat1 sat2)
   foreach(file detections.csv tracks.csv)
-    string(LENGTH "${png_${camera}_${file}}" n)
+    string(LENGTH "${${first}_${camera}_${file}}" n)
     if(n LESS 100)
       message(FATAL_ERROR "${camera}/${file}: nearly empty (${n} bytes): nothing compared")
     endif()
-    foreach(format fits hdf5)
-      if(NOT "${png_${camera}_${file}}" STREQUAL "${${format}_${camera}_${file}}")
-        message(FATAL_ERROR "${camera}/${file}: --format ${format} differs from --format png")
+    foreach(format ${FORMATS})
+      if(NOT "${${first}_${camera}_${file}}" STREQUAL "${${format}_${camera}_${file}}")
+        message(FATAL_ERROR "${camera}/${file}: --format ${format} differs from --format ${first}")
       endif()
     endforeach()
   endforeach()
