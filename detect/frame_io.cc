@@ -167,6 +167,7 @@ LoadedFrame ReadFits(const fs::path& path) {
     throw InputError(path.string() + ": expected 16-bit unsigned (BITPIX 16, BZERO 32768) or "
                      "32-bit integer pixels, got BITPIX = " + std::to_string(bitpix));
   }
+  CheckFrameSize(path, naxes[0], naxes[1]);
   const int width = static_cast<int>(naxes[0]);
   const int height = static_cast<int>(naxes[1]);
   LoadedFrame frame;
@@ -247,6 +248,15 @@ FrameFormat ParseFrameFormat(const std::string& name) {
   if (name == "fits") return FrameFormat::kFits;
   if (name == "hdf5") return FrameFormat::kHdf5;
   throw ConfigError("--format: must be one of {auto, png, fits, hdf5}, got '" + name + "'");
+}
+
+void CheckFrameSize(const fs::path& path, long long width, long long height) {
+  if (width < 1 || height < 1 || width > kMaxFrameSide || height > kMaxFrameSide ||
+      width * height > kMaxFramePixels) {
+    throw InputError(path.string() + ": frame of " + std::to_string(width) + " x " + std::to_string(height) +
+                     " px is outside the readers' limits (" + std::to_string(kMaxFrameSide) + " px a side, " +
+                     std::to_string(kMaxFramePixels) + " pixels)");
+  }
 }
 
 LoadedFrame ReadFrame(const FrameFile& frame) {

@@ -23,6 +23,15 @@
 
 namespace irtrack::detect {
 
+// The largest frame the readers accept: 32768 px a side and 2^27 pixels
+// (256 MB of 16-bit counts); a header that claims more is an InputError
+// before anything is allocated (issue 21: a corrupt header must not become
+// a multi-gigabyte allocation).
+constexpr long long kMaxFrameSide = 32768;
+constexpr long long kMaxFramePixels = 1LL << 27;
+// Throws InputError naming `path` when width x height is outside the limits.
+void CheckFrameSize(const std::filesystem::path& path, long long width, long long height);
+
 struct LoadedFrame {
   cv::Mat1w image;
   std::optional<double> t_s;  // [s] from a FITS header's T_S

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "detect/frame_io.h"
 
 namespace irtrack::detect {
 
@@ -74,6 +75,9 @@ OpenFile& Open(const fs::path& path) {
   const bool u16le = H5Tequal(type, H5T_STD_U16LE) > 0;
   H5Tclose(type);
   if (!integer) Fail(path, "/frames must hold integers (16-bit counts)");
+  CheckFrameSize(path, static_cast<long long>(std::min<hsize_t>(dims[2], 1ULL << 40)),
+                 static_cast<long long>(std::min<hsize_t>(dims[1], 1ULL << 40)));
+  if (dims[0] > (1ULL << 32)) Fail(path, "/frames claims " + std::to_string(dims[0]) + " frames");
   f->count = static_cast<long long>(dims[0]);
   f->rows = static_cast<int>(dims[1]);
   f->cols = static_cast<int>(dims[2]);

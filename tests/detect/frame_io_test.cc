@@ -129,6 +129,14 @@ TEST(ReadFits, CompressionKeysOutsideTheConventionAreRefusedBeforeDecoding) {
               HasSubstr("rice_bytepix3.fits: compressed image: BYTEPIX = 3 is not allowed by the tiled-image convention"));
 }
 
+TEST(CheckFrameSize, AHeaderClaimingAHugeFrameIsRefusedBeforeAllocation) {
+  EXPECT_NO_THROW(CheckFrameSize("f.fits", 1280, 960));
+  EXPECT_THAT(ErrorOf([] { CheckFrameSize("f.fits", 65536, 2); }),
+              HasSubstr("f.fits: frame of 65536 x 2 px is outside the readers' limits"));
+  EXPECT_THAT(ErrorOf([] { CheckFrameSize("f.fits", 20000, 20000); }), HasSubstr("outside the readers' limits"));
+  EXPECT_THAT(ErrorOf([] { CheckFrameSize("f.fits", 0, 10); }), HasSubstr("outside the readers' limits"));
+}
+
 TEST(ListFrames, ParsesAnyPaddingAndFindsGaps) {
   testutil::TempDir dir;
   const cv::Mat1w image = Ramp(4, 4);
