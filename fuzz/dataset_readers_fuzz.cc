@@ -7,21 +7,13 @@
 #include <string>
 
 #include "core/csv.h"
-#include "core/error.h"
 #include "detect/dataset_io.h"
 #include "fuzz/fuzz_util.h"
 
 // Each reader gets the whole input (the seeds are real files of each kind).
-template <typename F>
-void Refused(F&& read) {
-  try {
-    read();
-  } catch (const irtrack::Error&) {
-  }
-}
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace irtrack;
+  using fuzz::Refused;
   Refused([&] { detect::ReadDetectionsCsv(fuzz::WriteInput("detections.csv", data, size), "sat1"); });
   Refused([&] { detect::ReadTracksCsv(fuzz::WriteInput("tracks.csv", data, size), "sat1"); });
   Refused([&] { detect::ReadBurnoutYaml(fuzz::WriteInput("burnout.yaml", data, size)); });

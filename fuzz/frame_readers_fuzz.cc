@@ -4,22 +4,14 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "core/error.h"
 #include "detect/frame_io.h"
 #include "detect/hdf5_frames.h"
 #include "fuzz/fuzz_util.h"
 
-template <typename F>
-void Refused(F&& read) {
-  try {
-    read();
-  } catch (const irtrack::Error&) {
-  }
-}
-
 // Each reader gets the whole input (the seeds are frames of each format).
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace irtrack;
+  using fuzz::Refused;
   Refused([&] { detect::ReadFrame(fuzz::WriteInput("frame.png", data, size)); });
   Refused([&] { detect::ReadFrame(fuzz::WriteInput("frame.fits", data, size)); });
   const auto path = fuzz::WriteInput("frames.h5", data, size);

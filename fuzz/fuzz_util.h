@@ -11,7 +11,19 @@
 #include <fstream>
 #include <string>
 
+#include "core/error.h"
+
 namespace irtrack::fuzz {
+
+// Runs a reader; a refusal (irtrack::Error) is what bad input should get.
+// Anything else escapes to libFuzzer as a finding.
+template <typename F>
+void Refused(F&& read) {
+  try {
+    read();
+  } catch (const irtrack::Error&) {
+  }
+}
 
 inline std::filesystem::path Scratch(const std::string& name) {
   static const std::filesystem::path dir = [] {

@@ -7,17 +7,16 @@
 #include <string>
 
 #include "core/config_reader.h"
-#include "core/error.h"
+#include "fuzz/fuzz_util.h"
 #include "render/render_config.h"
 #include "sim/scenario.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  try {
+  irtrack::fuzz::Refused([&] {
     const irtrack::ConfigReader root = irtrack::ConfigReader::FromString(text, "fuzz.yaml");
     const irtrack::sim::Scenario scenario = irtrack::sim::ParseScenario(root);
     if (root.Has("render")) irtrack::render::ParseRenderConfig(root, scenario);
-  } catch (const irtrack::Error&) {
-  }
+  });
   return 0;
 }
