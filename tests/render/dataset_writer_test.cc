@@ -157,6 +157,20 @@ TEST(WriteDataset, WritesTheLayoutAndPngEqualsFits) {
 
 std::string Bytes(const fs::path& path) { return ReadFile(path); }
 
+// Every file under `a` has the same bytes under `b`; returns how many.
+int ExpectSameFiles(const fs::path& a, const fs::path& b, const std::string& what) {
+  int compared = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(a)) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path relative = fs::relative(entry.path(), a);
+    EXPECT_TRUE(fs::exists(b / relative)) << relative << what;
+    if (!fs::exists(b / relative)) continue;
+    EXPECT_EQ(Bytes(entry.path()), Bytes(b / relative)) << relative << what;
+    ++compared;
+  }
+  return compared;
+}
+
 TEST(WriteDataset, BytesDoNotDependOnTheThreadCount) {
   const SmallDataset s = MakeSmall();
   testutil::TempDir tmp;
@@ -170,15 +184,7 @@ TEST(WriteDataset, BytesDoNotDependOnTheThreadCount) {
   options.threads = 3;
   options.out_dir = tmp.path() / "three";
   WriteDataset(*s.renderer, options);
-  int compared = 0;
-  for (const auto& entry : fs::recursive_directory_iterator(tmp.path() / "one")) {
-    if (!entry.is_regular_file()) continue;
-    const fs::path relative = fs::relative(entry.path(), tmp.path() / "one");
-    ASSERT_TRUE(fs::exists(tmp.path() / "three" / relative)) << relative;
-    EXPECT_EQ(Bytes(entry.path()), Bytes(tmp.path() / "three" / relative)) << relative;
-    ++compared;
-  }
-  EXPECT_GE(compared, 2 * 8 * 2 + 2);
+  EXPECT_GE(ExpectSameFiles(tmp.path() / "one", tmp.path() / "three", ""), 2 * 8 * 2 + 2);
 }
 
 TEST(WriteDataset, ExistingOutputDirectoryIsAnErrorAndIsLeftAlone) {
@@ -347,16 +353,9 @@ TEST(WriteDataset, CompressedAndHdf5BytesDoNotDependOnTheThreadCount) {
     options.threads = 2;
     options.out_dir = tmp.path() / "two";
     WriteDataset(*s.renderer, options);
-    int compared = 0;
-    for (const auto& entry : fs::recursive_directory_iterator(tmp.path() / "one")) {
-      if (!entry.is_regular_file()) continue;
-      const fs::path relative = fs::relative(entry.path(), tmp.path() / "one");
-      ASSERT_TRUE(fs::exists(tmp.path() / "two" / relative)) << relative;
-      EXPECT_EQ(Bytes(entry.path()), Bytes(tmp.path() / "two" / relative))
-          << relative << " (" << FitsCompressionName(compression) << ")";
-      ++compared;
-    }
-    EXPECT_GE(compared, 2 * 8 * 2 + 2 + 2);
+    EXPECT_GE(ExpectSameFiles(tmp.path() / "one", tmp.path() / "two",
+                              std::string(" (") + FitsCompressionName(compression) + ")"),
+              2 * 8 * 2 + 2 + 2);
   }
 }
 
