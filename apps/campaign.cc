@@ -875,10 +875,8 @@ CampaignOutcome RunCampaign(const CampaignDefinition& definition, const fs::path
   }
 
   // Local workers; the calling thread alone writes the file and talks MPI.
-  const int threads = std::max(
-      1, std::min<int>(static_cast<int>(std::max<size_t>(mine.size(), 1)),
-                       options.threads > 0 ? options.threads
-                                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))));
+  const int threads =
+      std::min<int>(static_cast<int>(std::max<size_t>(mine.size(), 1)), ResolveThreads(options.threads));
   std::mutex mutex;
   std::condition_variable ready;
   std::deque<std::string> results;
