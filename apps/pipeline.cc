@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
-#include <fstream>
 #include <sstream>
 #include <thread>
 
@@ -142,9 +141,7 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
           const fs::path path = options.save_frames_dir / run.cameras[c].id / "frames" / name;
           thread_local std::vector<std::uint8_t> png;
           render::EncodePng16(pixels, render::kDefaultPngCompression, &png);
-          std::ofstream out(path, std::ios::binary);
-          out.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
-          if (!out.flush()) throw InputError(path.string() + ": cannot write frame (disk full?)");
+          WriteFile(path, png.data(), png.size());
         }
         const long long d = ++done;
         if (d % 64 == 0) progress.Update(d);

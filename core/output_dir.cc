@@ -67,15 +67,26 @@ void StagingDir::Commit() {
   committed_ = true;
 }
 
+namespace {
+
+// Writes to `file`; errors name `path` (the file the caller asked for).
+void WriteTo(const fs::path& file, const fs::path& path, const char* data, std::size_t size) {
+  std::ofstream out(file, std::ios::binary);
+  if (!out) throw InputError(path.string() + ": cannot open for writing");
+  out.write(data, static_cast<std::streamsize>(size));
+  out.flush();
+  if (!out) throw InputError(path.string() + ": write failed (disk full?)");
+}
+
+}  // namespace
+
+void WriteFile(const fs::path& path, const std::uint8_t* data, std::size_t size) {
+  WriteTo(path, path, reinterpret_cast<const char*>(data), size);
+}
+
 void WriteFileAtomically(const fs::path& path, const std::string& text) {
   const fs::path tmp = path.string() + ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw InputError(path.string() + ": cannot open for writing");
-    out << text;
-    out.flush();
-    if (!out) throw InputError(path.string() + ": write failed");
-  }
+  WriteTo(tmp, path, text.data(), text.size());
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) throw InputError(path.string() + ": cannot rename into place: " + ec.message());

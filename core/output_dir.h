@@ -9,6 +9,8 @@
 // path must not exist unless `overwrite` is set.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -40,6 +42,10 @@ class StagingDir {
 // Writes `text` to `path` through a temporary file and a rename, so a reader
 // never sees half a file. Throws InputError naming the path on failure.
 void WriteFileAtomically(const std::filesystem::path& path, const std::string& text);
+
+// Writes bytes to `path` directly (for files inside a StagingDir, which is
+// renamed as a whole). Throws InputError naming the path on failure.
+void WriteFile(const std::filesystem::path& path, const std::uint8_t* data, std::size_t size);
 
 // Reads a whole file; throws InputError naming the path if it cannot.
 std::string ReadFile(const std::filesystem::path& path);

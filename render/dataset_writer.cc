@@ -7,7 +7,6 @@
 #include <condition_variable>
 #include <cstdio>
 #include <exception>
-#include <fstream>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -38,14 +37,6 @@ std::string FrameName(long long frame, const char* extension) {
   char buffer[64];
   std::snprintf(buffer, sizeof(buffer), "%0*lld.%s", kFrameDigits, frame, extension);
   return buffer;
-}
-
-void WriteBytes(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw InputError(path.string() + ": cannot open for writing");
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  out.flush();
-  if (!out) throw InputError(path.string() + ": write failed (disk full?)");
 }
 
 std::vector<FitsCard> FitsCards(const FrameRenderer& renderer, size_t camera_index,
@@ -328,7 +319,7 @@ DatasetSummary WriteDataset(const FrameRenderer& renderer, const DatasetOptions&
         if (options.write_png) {
           thread_local std::vector<std::uint8_t> png;
           EncodePng16(pixels, options.png_compression, &png);
-          WriteBytes(dir / FrameName(jobs[i].frame, "png"), png);
+          WriteFile(dir / FrameName(jobs[i].frame, "png"), png.data(), png.size());
         }
         if (options.write_fits) {
           WriteFitsU16(dir / FrameName(jobs[i].frame, "fits"), pixels,
