@@ -22,6 +22,20 @@ namespace irtrack::estimate::boost_detail {
 
 using BoostJet = ceres::Jet<double, kNumBoostParams>;
 
+// Jets of the body's position (derivative slots 0-2) and velocity (3-5) at
+// a cached point; the acceleration is a constant (it enters only through the
+// light time). The first six slots of a Jet of any size N >= 6.
+template <int N>
+void SeedPositionVelocity(const BodyKinematics<double>& k, sim::Vector3<ceres::Jet<double, N>>* r,
+                          sim::Vector3<ceres::Jet<double, N>>* v, sim::Vector3<ceres::Jet<double, N>>* a) {
+  static_assert(N >= 6, "slots 0-5 are position and velocity");
+  for (int i = 0; i < 3; ++i) {
+    (*r)[i] = ceres::Jet<double, N>(k.position[i], i);
+    (*v)[i] = ceres::Jet<double, N>(k.velocity[i], 3 + i);
+    (*a)[i] = ceres::Jet<double, N>(k.acceleration[i]);
+  }
+}
+
 // Plume-centroid kinematics at `times` (ascending) for scaled parameters p.
 template <typename T>
 bool PlumeKinematics(const BoostModelConfig& model, const BoostParameterization& parameterization, const T* p,
@@ -111,11 +125,7 @@ class BoostPixelResidual : public ceres::SizedCostFunction<2, kNumBoostParams> {
     if (want) {
       using Jet6 = ceres::Jet<double, 6>;
       sim::Vector3<Jet6> r, v, a;
-      for (int i = 0; i < 3; ++i) {
-        r[i] = Jet6(k.position[i], i);
-        v[i] = Jet6(k.velocity[i], 3 + i);
-        a[i] = Jet6(k.acceleration[i]);
-      }
+      SeedPositionVelocity(k, &r, &v, &a);
       Jet6 px[2];
       if (!PredictPixelFromKinematics(*camera_, observation_.t_s, r, v, a, *los_, px)) return false;
       for (int i = 0; i < 2; ++i) {
@@ -181,11 +191,7 @@ class BoostAxisResidual : public ceres::SizedCostFunction<2, kNumBoostParams> {
     const double length = offset / den / lbar_;
     using Jet7 = ceres::Jet<double, 7>;
     sim::Vector3<Jet7> r, v, a;
-    for (int i = 0; i < 3; ++i) {
-      r[i] = Jet7(k.position[i], i);
-      v[i] = Jet7(k.velocity[i], 3 + i);
-      a[i] = Jet7(k.acceleration[i]);
-    }
+    SeedPositionVelocity(k, &r, &v, &a);
     const Jet7 l(length, 6);
     const sim::Vector3<Jet7> tail = r - (l / v.norm()) * v;
     Jet7 pc[2], pt[2];
