@@ -245,7 +245,10 @@ CameraDescription ParseCameraDescription(const ConfigReader& c) {
 }
 
 CameraDescription LoadCameraYaml(const fs::path& camera_yaml) {
-  const ConfigReader c = ConfigReader::FromFile(camera_yaml.string());
+  return ParseCameraYaml(ConfigReader::FromFile(camera_yaml.string()));
+}
+
+CameraDescription ParseCameraYaml(const ConfigReader& c) {
   c.Integer("schema_version", 1, 1);
   CameraDescription cam;
   cam.id = c.StringOr("id", "camera");

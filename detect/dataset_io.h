@@ -75,6 +75,8 @@ CameraDescription ParseCameraDescription(const ConfigReader& entry);
 // first_frame_s (default 0), psf_sigma_px, and optional gain_e_per_dn,
 // read_noise_e, saturation_dn, integration_time_s. Unknown keys are errors.
 CameraDescription LoadCameraYaml(const std::filesystem::path& camera_yaml);
+// The same from a reader (the Python package's irtrack.Camera).
+CameraDescription ParseCameraYaml(const ConfigReader& root);
 
 // The FrameInfo of one frame (time from the FITS header when given).
 FrameInfo MakeFrameInfo(const CameraDescription& camera, long long frame_index,
