@@ -15,6 +15,10 @@ option(IRTRACK_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(IRTRACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(IRTRACK_WERROR "Treat warnings as errors" OFF)
 option(IRTRACK_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments every library)" OFF)
+# The Python package (python/): on by default when Python 3 with NumPy and
+# pybind11 are found; never in sanitizer or fuzz builds (the interpreter is
+# not instrumented).
+set(IRTRACK_PYTHON AUTO CACHE STRING "Build the Python package irtrack (ON, OFF or AUTO: when found)")
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 # Every executable links the sanitizer runtimes (also those, such as test
@@ -38,6 +42,22 @@ pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)  # checksums o
 pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
 find_package(CLI11 CONFIG REQUIRED)
 
+# Python: the interpreter that has NumPy (Debian's /usr/bin/python3 when the
+# PATH's python3 is another one without it), and pybind11 for that one.
+set(irtrack_build_python OFF)
+if(NOT IRTRACK_PYTHON STREQUAL "OFF" AND NOT IRTRACK_SANITIZE AND NOT IRTRACK_FUZZ)
+  include(IrtrackPython)
+  irtrack_find_python(irtrack_build_python)
+  if(IRTRACK_PYTHON STREQUAL "ON" AND NOT irtrack_build_python)
+    message(FATAL_ERROR "IRTRACK_PYTHON=ON but no Python 3 with NumPy and pybind11 was found "
+                        "(apt-get install python3-dev python3-numpy pybind11-dev)")
+  endif()
+endif()
+if(irtrack_build_python)
+  # The module is a shared object that links the static libraries.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+
 # Version string baked into datasets and reports.
 configure_file(core/version.h.in ${PROJECT_BINARY_DIR}/generated/core/version.h @ONLY)
 
@@ -51,6 +71,9 @@ foreach(module render detect estimate)
 endforeach()
 add_subdirectory(apps)
 add_subdirectory(report)  # irtrack report: reads what apps/ writes
+if(irtrack_build_python)
+  add_subdirectory(python)
+endif()
 
 if(IRTRACK_BUILD_TESTS)
   enable_testing()

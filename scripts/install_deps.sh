@@ -13,6 +13,7 @@ packages=(
   openmpi-bin libopenmpi-dev
   libplplot-dev plplot-driver-cairo chromium
   python3-numpy python3-astropy python3-h5py
+  python3-dev pybind11-dev python3-pytest
 )
 
 missing=()

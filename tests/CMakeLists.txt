@@ -27,3 +27,7 @@ add_subdirectory(report)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/CMakeLists.txt)
   add_subdirectory(e2e)
 endif()
+# python/: the Python package's pytest suite (label python), when it is built.
+if(irtrack_build_python)
+  add_subdirectory(python)
+endif()

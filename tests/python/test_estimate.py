@@ -1,0 +1,105 @@
+# SPDX-License-Identifier: MIT
+"""irtrack.estimate and irtrack.evaluate against `irtrack estimate` / `evaluate`."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import irtrack
+from conftest import run_cli
+
+# Keys whose values are wall times, not results.
+TIMING_KEYS = {"run_time_s", "solve_time_s", "time_s", "estimate_time_s"}
+
+
+def assert_same_tree(a, b, path="") -> int:
+    """Recursively equal; numbers to 1e-9 relative. Returns how many numbers were compared."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and set(a) == set(b), f"{path}: keys {sorted(set(a) ^ set(b))}"
+        return sum(assert_same_tree(a[k], b[k], f"{path}.{k}") for k in a if k not in TIMING_KEYS)
+    if isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), path
+        return sum(assert_same_tree(x, y, f"{path}[{i}]") for i, (x, y) in enumerate(zip(a, b)))
+    if isinstance(a, bool) or not isinstance(a, (int, float)):
+        assert a == b, f"{path}: {a!r} != {b!r}"
+        return 0
+    if math.isnan(a):
+        assert math.isnan(b), path
+    else:
+        assert b == pytest.approx(a, rel=1e-9, abs=1e-300), f"{path}: {a!r} != {b!r}"
+    return 1
+
+
+def cli_inputs(directory):
+    cameras = irtrack.read_cameras(str(directory / "cameras.yaml"))
+    tracks = {c: irtrack.read_tracks(str(directory / c / "tracks.csv")) for c in cameras}
+    burnouts = [irtrack.read_burnout(str(directory / c / "burnout.yaml")) for c in cameras]
+    return cameras, tracks, burnouts
+
+
+def test_estimate_equals_cli_estimate_yaml(cli_estimate_dir):
+    scenario = irtrack.Scenario.load(str(cli_estimate_dir / "scenario.yaml"))
+    cameras, tracks, burnouts = cli_inputs(cli_estimate_dir)
+    est = irtrack.estimate(tracks, scenario, cameras=cameras, burnout=burnouts)
+    assert est.usable, est.failure
+    cli = irtrack._irtrack._load_yaml(str(cli_estimate_dir / "estimate.yaml"))
+    compared = assert_same_tree(est.to_dict(), cli)
+    assert compared > 50
+    # The arrays are the dict's numbers.
+    assert est.state.shape == (6,) and est.covariance.shape == (6, 6)
+    np.testing.assert_allclose(est.covariance, est.covariance.T, rtol=1e-12)
+    assert np.all(np.linalg.eigvalsh(est.covariance) > 0)
+
+
+def test_paper_method_and_window(cli_estimate_dir):
+    scenario = irtrack.Scenario.load(str(cli_estimate_dir / "scenario.yaml"))
+    cameras, tracks, burnouts = cli_inputs(cli_estimate_dir)
+    run_cli("estimate", str(cli_estimate_dir), "--method", "paper", "--window", "first:200")
+    est = irtrack.estimate(tracks, scenario, cameras=cameras, burnout=burnouts, method="paper",
+                           window="first:200")
+    cli = irtrack._irtrack._load_yaml(str(cli_estimate_dir / "estimate_paper.yaml"))
+    assert_same_tree(est.to_dict(), cli)
+    with pytest.raises(ValueError, match="subpixel or paper"):
+        irtrack.estimate(tracks, scenario, method="fast")
+    with pytest.raises(irtrack.ScenarioError, match="window"):
+        irtrack.estimate(tracks, scenario, burnout=80.0, window="sometimes")
+
+
+def test_estimate_is_accurate_and_evaluate_reports_it(paper, cli_estimate_dir):
+    cameras, tracks, _ = cli_inputs(cli_estimate_dir)
+    # burnout=None: found in the tracks, as irtrack detect finds it.
+    est = irtrack.estimate(tracks, paper)
+    assert est.usable
+    impact = est.impact
+    assert impact["valid"] and impact["ellipse"]["a_m"] >= impact["ellipse"]["b_m"] > 0
+    report = irtrack.evaluate(est)
+    assert report["usable"] and report["method"] == "subpixel"
+    error_m = 1e3 * report["impact_error_km"]
+    # Within 4 sigma of the ellipse's major axis and < 1 km for 0.05 px noise.
+    assert error_m < 4 * impact["ellipse"]["a_m"] + 1.0
+    assert error_m < 1000.0
+    assert report["predicted_impact"]["lat_deg"] == pytest.approx(impact["lat_deg"], abs=1e-7)  # report.yaml: 9 digits
+    assert 0 < report["crlb"]["cep50_km"] < 10 * report["cep50_km"]
+    assert report["nees"] >= 0
+
+
+def test_boost_model_runs(paper, cli_estimate_dir):
+    cameras, tracks, burnouts = cli_inputs(cli_estimate_dir)
+    run_cli("estimate", str(cli_estimate_dir), "--model", "boost")
+    est = irtrack.estimate(tracks, paper, cameras=cameras, burnout=burnouts, model="boost")
+    cli = irtrack._irtrack._load_yaml(str(cli_estimate_dir / "estimate_boost.yaml"))
+    assert_same_tree(est.to_dict(), cli)
+    assert est.model == "boost"
+
+
+def test_estimate_input_checks(paper):
+    bad = np.zeros(3, dtype=irtrack.TRACKS_DTYPE)
+    with pytest.raises(ValueError, match=r"tracks\['sat1'\]\[0\]"):
+        irtrack.estimate({"sat1": bad}, paper, burnout=80.0)
+    no_pose = irtrack.Camera(width_px=64, height_px=64, frame_rate_hz=1, psf_sigma_px=1)
+    with pytest.raises(ValueError, match="no pose"):
+        irtrack.estimate({}, paper, cameras={"sat1": no_pose}, burnout=80.0)
+    with pytest.raises(TypeError, match="burnout"):
+        irtrack.estimate({}, paper, burnout="soon")
