@@ -127,7 +127,8 @@ def detect(
     *,
     frame_index: int = 0,
     t_s: Optional[float] = None,
-    **options: Any,
+    options: Optional[Mapping[str, Any]] = None,
+    **kwargs: Any,
 ) -> np.ndarray:
     """Detections of one frame as a structured array with detections.csv's columns.
 
@@ -135,9 +136,12 @@ def detect(
     without a copy) or float32 counts in DN in [0, 65535]; `camera` says its
     PSF, gain and saturation (a scenario's camera, or Camera(...) for your
     own frames). Options are DetectOptions' fields (threshold_snr, min_snr,
-    limb_exclusion_px, ...). For many frames, make one Detector and reuse it.
+    limb_exclusion_px, ...), as a dict `options` or as keywords. For many
+    frames, make one Detector and reuse it.
     """
-    return Detector(camera, **options).detect(frame, frame_index=frame_index, t_s=t_s)
+    merged = dict(options or {})
+    merged.update(kwargs)
+    return Detector(camera, **merged).detect(frame, frame_index=frame_index, t_s=t_s)
 
 
 def estimate(

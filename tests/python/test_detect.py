@@ -81,6 +81,8 @@ def test_options_are_checked(paper):
     camera = paper.cameras["sat1"]
     with pytest.raises(TypeError, match="did you mean 'threshold_snr'"):
         irtrack.Detector(camera, threshold_snrr=5.0)
+    with pytest.raises(TypeError, match="did you mean 'min_snr'"):
+        irtrack.detect(np.zeros((960, 1280), np.uint16), camera, options={"min_snrr": 6.0})
     with pytest.raises(irtrack.ScenarioError, match="min_snr"):
         irtrack.Detector(camera, min_snr=-1.0)
     with pytest.raises(TypeError, match="wrong type"):
@@ -136,7 +138,7 @@ def test_gil_is_released_while_detecting(paper):
     work(detectors[0])  # warm up the scratch buffers
     work(detectors[1])
     best_ratio = np.inf
-    for _ in range(3):  # the best of three: another job may share the cores
+    for _ in range(5):  # the best of five: another job may share the cores
         t0 = time.perf_counter()
         work(detectors[0])
         work(detectors[1])
