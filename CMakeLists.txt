@@ -74,6 +74,7 @@ add_subdirectory(report)  # irtrack report: reads what apps/ writes
 if(irtrack_build_python)
   add_subdirectory(python)
 endif()
+include(IrtrackPackage)  # cmake --install --component dev: libraries, headers, irtrackConfig.cmake
 
 if(IRTRACK_BUILD_TESTS)
   enable_testing()

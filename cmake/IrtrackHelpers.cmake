@@ -32,7 +32,10 @@ endfunction()
 function(irtrack_add_library)
   cmake_parse_arguments(ARG "" "NAME" "SRCS;DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(${ARG_NAME} STATIC ${ARG_SRCS})
-  target_include_directories(${ARG_NAME} PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+  # Installed, the headers sit under include/irtrack/<module>/ (cmake/IrtrackPackage.cmake).
+  target_include_directories(${ARG_NAME} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                                $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>
+                                                $<INSTALL_INTERFACE:include/irtrack>)
   target_link_libraries(${ARG_NAME} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   irtrack_set_common(${ARG_NAME})
 endfunction()

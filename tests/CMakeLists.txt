@@ -31,3 +31,8 @@ endif()
 if(irtrack_build_python)
   add_subdirectory(python)
 endif()
+# package/: the installed C++ package builds a consumer project (not with
+# the sanitizers: the consumer does not link their runtimes).
+if(NOT IRTRACK_SANITIZE AND NOT IRTRACK_FUZZ)
+  add_subdirectory(package)
+endif()
