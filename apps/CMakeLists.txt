@@ -3,7 +3,8 @@
 # command implementations so tests can call them; irtrack_main.cc is only
 # argument parsing and exit codes.
 irtrack_add_library(NAME irtrack_apps
-  SRCS dataset_inputs.cc detect_command.cc estimate_command.cc pipeline.cc render_command.cc run_command.cc
+  SRCS dataset_inputs.cc detect_command.cc estimate_command.cc estimate_exports.cc pipeline.cc render_command.cc
+       run_command.cc
        scenario_file.cc simulate_command.cc
   DEPS irtrack_core irtrack_sim irtrack_render irtrack_detect irtrack_estimate CLI11::CLI11)
 

@@ -7,6 +7,7 @@
 
 #include "apps/commands.h"
 #include "apps/dataset_inputs.h"
+#include "apps/estimate_exports.h"
 #include "apps/scenario_file.h"
 #include "core/error.h"
 #include "core/output_dir.h"
@@ -58,6 +59,7 @@ void AddEstimateCommands(CLI::App& app) {
       const fs::path out = e->out.empty() ? dir / "estimate_boost.yaml" : fs::path(e->out);
       WriteFileAtomically(out, estimate::BoostYaml(boost));
       WriteFileAtomically(ObservationsPathFor(out), estimate::BoostObservationsCsv(boost));
+      WriteBoostExports(out, in.scenario, boost);
       std::cout << estimate::BoostSummaryText(boost);
       std::cout << "wrote " << out.string() << "\n";
       if (!boost.IsUsable()) throw RuntimeFailure("boost estimate failed: " + boost.Failure());
@@ -70,6 +72,7 @@ void AddEstimateCommands(CLI::App& app) {
                                         : fs::path(e->out);
     WriteFileAtomically(out, estimate::EstimateYaml(result));
     WriteFileAtomically(ObservationsPathFor(out), estimate::ObservationsCsv(result));
+    WriteEstimateExports(out, in.scenario, result);
     std::cout << EstimateSummaryText(result);
     std::cout << "wrote " << out.string() << "\n";
     if (!result.IsUsable()) throw RuntimeFailure("estimate failed: " + result.Failure());

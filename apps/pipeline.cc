@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "apps/pipeline.h"
 
+#include "apps/estimate_exports.h"
+
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -276,6 +278,7 @@ void WriteRun(const fs::path& dir, const ScenarioFile& scenario, const RunResult
     const fs::path estimate_path = dir / ("estimate" + suffix + ".yaml");
     WriteFileAtomically(estimate_path, estimate::EstimateYaml(run.results[i]));
     WriteFileAtomically(ObservationsPathFor(estimate_path), estimate::ObservationsCsv(run.results[i]));
+    WriteEstimateExports(estimate_path, scenario, run.results[i]);
     const bool with_boost = suffix.empty() && run.boost_report.has_value();
     WriteFileAtomically(dir / ("report" + suffix + ".yaml"),
                         estimate::ReportYaml(run.reports[i], with_boost ? &*run.boost_report : nullptr));
@@ -283,6 +286,7 @@ void WriteRun(const fs::path& dir, const ScenarioFile& scenario, const RunResult
   if (run.boost) {
     WriteFileAtomically(dir / "estimate_boost.yaml", estimate::BoostYaml(*run.boost));
     WriteFileAtomically(ObservationsPathFor(dir / "estimate_boost.yaml"), estimate::BoostObservationsCsv(*run.boost));
+    WriteBoostExports(dir / "estimate_boost.yaml", scenario, *run.boost);
   }
   WriteFileAtomically(dir / "run_summary.txt", summary_text);
 }

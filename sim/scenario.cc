@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/mix64.h"
 #include "core/units.h"
+#include "core/utc_time.h"
 
 namespace irtrack::sim {
 
@@ -166,6 +167,8 @@ Scenario ParseScenario(const ConfigReader& root) {
     s.name = r.String("name");
     s.seed = static_cast<std::uint64_t>(r.Integer("seed", 0, (1LL << 62)));
     s.epoch_utc = r.StringOr("epoch_utc", "2030-01-01T00:00:00Z");
+    // FITS DATE-OBS and the CCSDS files' epochs are counted from it.
+    if (const std::string why = UtcParseError(s.epoch_utc); !why.empty()) r.Fail("epoch_utc", why);
     r.RejectUnknownKeys();
   }
   {

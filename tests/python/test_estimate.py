@@ -92,6 +92,11 @@ def test_boost_model_runs(paper, cli_estimate_dir):
     cli = irtrack._irtrack._load_yaml(str(cli_estimate_dir / "estimate_boost.yaml"))
     assert_same_tree(est.to_dict(), cli)
     assert est.model == "boost"
+    if est.usable:  # the launch and impact regions beside it
+        import json
+        geo = json.loads((cli_estimate_dir / "estimate_boost_impact.geojson").read_text())
+        events = {f["properties"]["event"] for f in geo["features"]}
+        assert events == {"launch", "impact"}
 
 
 def test_estimate_input_checks(paper):
@@ -103,3 +108,36 @@ def test_estimate_input_checks(paper):
         irtrack.estimate({}, paper, cameras={"sat1": no_pose}, burnout=80.0)
     with pytest.raises(TypeError, match="burnout"):
         irtrack.estimate({}, paper, burnout="soon")
+
+
+def test_cli_writes_trajectory_oem_and_geojson_beside_the_estimate(cli_estimate_dir):
+    """estimate_trajectory.csv/.oem and estimate_impact.geojson/.kml agree with the fit."""
+    import json
+    scenario = irtrack.Scenario.load(str(cli_estimate_dir / "scenario.yaml"))
+    cameras, tracks, burnouts = cli_inputs(cli_estimate_dir)
+    est = irtrack.estimate(tracks, scenario, cameras=cameras, burnout=burnouts)
+    traj = np.genfromtxt(cli_estimate_dir / "estimate_trajectory.csv", delimiter=",", names=True,
+                         dtype=None, encoding="utf-8")
+    assert traj["t_s"][0] == pytest.approx(est.epoch_s, abs=1e-9)
+    np.testing.assert_allclose([traj[k][0] for k in ("x_m", "y_m", "z_m")], est.state[:3], rtol=1e-12)
+    np.testing.assert_allclose(traj["sigma_x_m"][0], np.sqrt(est.covariance[0, 0]), rtol=1e-6)
+    assert traj["t_s"][-1] == pytest.approx(est.impact["t_s"], abs=1e-6)
+    assert traj["lat_deg"][-1] == pytest.approx(est.impact["lat_deg"], abs=1e-9)
+    assert abs(traj["alt_m"][-1]) < 1.0  # the impact is on the ground
+    assert np.all(np.diff(traj["t_s"]) > 0)
+    assert traj["utc"][0].startswith("2030-01-01T00:")
+    oem = (cli_estimate_dir / "estimate_trajectory.oem").read_text().splitlines()
+    assert oem[0] == "CCSDS_OEM_VERS = 2.0" and "REF_FRAME = ITRF" in oem and "TIME_SYSTEM = UTC" in oem
+    first = next(line for line in oem if line.startswith("2030-"))
+    assert first.split()[0] == traj["utc"][0].rstrip("Z")
+    np.testing.assert_allclose([float(v) * 1e3 for v in first.split()[1:4]], est.state[:3], atol=1e-5)
+    geo = json.loads((cli_estimate_dir / "estimate_impact.geojson").read_text())
+    assert geo["type"] == "FeatureCollection"
+    point = [f for f in geo["features"] if f["geometry"]["type"] == "Point"][0]
+    assert point["geometry"]["coordinates"][1] == pytest.approx(est.impact["lat_deg"], abs=1e-9)
+    assert point["properties"]["semi_major_1sigma_m"] == pytest.approx(est.impact["ellipse"]["a_m"], rel=1e-5)
+    rings = [f for f in geo["features"] if f["geometry"]["type"] == "Polygon"]
+    assert sorted(f["properties"]["confidence"] for f in rings) == [0.5, 0.9]
+    ring = np.array(rings[0]["geometry"]["coordinates"][0])
+    assert np.array_equal(ring[0], ring[-1])
+    assert (cli_estimate_dir / "estimate_impact.kml").read_text().startswith("<?xml")
