@@ -55,12 +55,16 @@ void AddCampaignCommands(CLI::App& app) {
       "Monte Carlo campaign / trade study: N seeded runs of the whole pipeline (both methods) for every "
       "combination of the varied keys; resumable, shardable, MPI-parallel");
   cmd->add_option("scenario", args->scenario, "scenario YAML file")->required();
-  cmd->add_option("--runs", args->runs, "seeded runs per combination")->required()->check(PositiveFinite());
+  cmd->add_option("--runs", args->runs, "seeded runs per combination")
+      ->required()
+      ->default_str("")
+      ->check(PositiveFinite());
   cmd->add_option("--vary", args->vary,
                   "KEY=V1,V2,...: a scenario key by its path (satellites[0].longitude_deg, "
                   "satellites[*].camera.frame_rate_hz, render.optics.psf_sigma_px, estimate.window) and its values; "
                   "repeat for a cartesian product")
-      ->take_all();
+      ->take_all()
+      ->default_str("");
   cmd->add_option("--out", args->out,
                   "campaign directory: created, or resumed when it holds the same campaign")
       ->required()->check(NonEmpty());
@@ -132,7 +136,7 @@ void AddCampaignCommands(CLI::App& app) {
       "Combine the directories of irtrack campaign --shard I/K into one campaign directory (the same runs.csv "
       "and summary.csv as one process)");
   mcmd->add_option("out", merge->out, "merged campaign directory (must not exist)")->required();
-  mcmd->add_option("shards", merge->shards, "shard directories")->required();
+  mcmd->add_option("shards", merge->shards, "shard directories")->required()->default_str("");
   mcmd->add_flag("--overwrite", merge->overwrite, "replace an existing OUT");
   mcmd->callback([merge]() {
     std::vector<std::filesystem::path> shards(merge->shards.begin(), merge->shards.end());

@@ -45,13 +45,16 @@ void AddDetectCommands(CLI::App& app) {
       ->check(NonEmpty());
   cmd->add_option("--camera-yaml", a->camera_yaml, "camera description YAML for --frames");
   cmd->add_option("--frame-rate-hz", a->frame_rate_hz, "frame rate for --frames without a YAML")
+      ->default_str("")
       ->check(PositiveFinite());
   cmd->add_option("--first-frame-s", a->first_frame_s, "time of frame 0 for --frames [s]")->check(AnyFinite());
   cmd->add_option("--saturation-dn", a->saturation_dn, "saturation level for --frames [DN]")
       ->check(PositiveFinite());
   cmd->add_option("--psf-sigma-px", a->psf_sigma_px, "PSF sigma [px] (overrides the camera's)")
+      ->default_str("")
       ->check(PositiveFinite());
   cmd->add_option("--gain-e-per-dn", a->gain_e_per_dn, "gain [e-/DN] (overrides the camera's)")
+      ->default_str("")
       ->check(PositiveFinite());
   cmd->add_option("--threshold-snr", a->threshold_snr, "matched-filter detection threshold [sigma]")
       ->check(PositiveFinite());
@@ -59,7 +62,7 @@ void AddDetectCommands(CLI::App& app) {
   cmd->add_option("--limb-exclusion-px", a->limb_exclusion_px,
                   "no sources within this many px of the Earth's limb (cameras with a pose; 0: off)");
   cmd->add_option("--format", a->format, "frames to read: auto, png, fits or hdf5 (<camera>/frames.h5)");
-  cmd->add_option("--camera", a->cameras, "only these camera ids");
+  cmd->add_option("--camera", a->cameras, "only these camera ids (default: all)")->default_str("");
   cmd->add_option("--threads", a->threads, "worker threads (0 = all cores)")->check(CLI::Range(0, kMaxThreads));
   cmd->add_flag("--quiet", a->quiet, "no progress bar");
   cmd->callback([a]() {

@@ -47,6 +47,7 @@ void AddEstimateCommands(CLI::App& app) {
   est->add_option("--out", e->out, "output file (default: DATASET/estimate.yaml, or estimate_paper.yaml)")
       ->check(NonEmpty());
   est->add_option("--burnout-s", e->burnout_s, "burn-out time [s] instead of the detected one")
+      ->default_str("")
       ->check(PositiveFinite());
   est->callback([e]() {
     const fs::path dir(e->dataset);

@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   CLI::App app{"irtrack: ballistic trajectory and impact estimation from GEO staring IR cameras"};
   app.set_version_flag("--version", std::string("irtrack ") + irtrack::kVersion);
   app.require_subcommand(1);
+  // --help shows every option's default (subcommands inherit this).
+  app.option_defaults()->always_capture_default();
   irtrack::apps::AddSimulateCommand(app);
   irtrack::apps::AddRenderCommand(app);
   irtrack::apps::AddDetectCommands(app);

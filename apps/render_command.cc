@@ -80,7 +80,9 @@ void AddRenderCommand(CLI::App& app) {
                   "--fits-compression means) or gzip")
       ->expected(0, 1)
       ->default_str("rice")
-      ->check(CLI::IsMember({"none", "rice", "gzip"}));
+      ->check(CLI::IsMember({"none", "rice", "gzip"}))
+      // What --help shows: the default when the flag is absent.
+      ->option_text("[none|rice|gzip]=none");
   cmd->add_option("--frames", args->frames,
                   "frames FIRST:LAST (LAST exclusive; FIRST: or :LAST open-ended, or one FRAME); "
                   "default: all");
