@@ -59,19 +59,25 @@ DatasetInputs LoadDatasetInputs(const fs::path& dir, const std::string& scenario
   in.scenario = LoadScenarioFile(scenario.string());
   in.cameras = sim::ReadCamerasYaml(dir / "cameras.yaml");
   std::vector<CameraBurnout> burnouts;
+  std::vector<std::string> without_burnout;  // burnout.yaml files that say found: false
+  size_t track_count = 0;
   for (const sim::SatelliteCamera& camera : in.cameras) {
     const fs::path tracks = dir / camera.id / "tracks.csv";
     if (!fs::exists(tracks)) {
       if (tracks_required) in.warnings.push_back(tracks.string() + ": missing, camera " + camera.id + " is blind");
       continue;
     }
-    for (Track& t : detect::ReadTracksCsv(tracks, camera.id)) in.tracks.push_back(std::move(t));
+    for (Track& t : detect::ReadTracksCsv(tracks, camera.id)) {
+      in.tracks.push_back(std::move(t));
+      ++track_count;
+    }
     const fs::path burnout = dir / camera.id / "burnout.yaml";
     if (fs::exists(burnout)) {
       if (const auto b = ReadBurnoutYaml(burnout)) {
         burnouts.push_back(*b);
       } else {
         in.warnings.push_back(burnout.string() + ": the detector found no burn-out in camera " + camera.id);
+        without_burnout.push_back(burnout.string());
       }
     }
   }
@@ -79,6 +85,12 @@ DatasetInputs LoadDatasetInputs(const fs::path& dir, const std::string& scenario
     in.burnout = estimate::BurnoutEstimate{burnout_override_s, 0.0};
   } else if (!burnouts.empty()) {
     in.burnout = CombineBurnouts(burnouts);
+  } else if (tracks_required && !without_burnout.empty()) {
+    std::string files;
+    for (const std::string& f : without_burnout) files += (files.empty() ? "" : ", ") + f;
+    throw InputError(dir.string() + ": no camera saw the burn-out (found: false in " + files + "; " +
+                     std::to_string(track_count) + " track(s) in all): the estimate needs its time; give " +
+                     "--burnout-s, or detect with settings that track the plume (irtrack detect --help)");
   } else if (tracks_required) {
     throw InputError(dir.string() + ": no <camera>/burnout.yaml found (run `irtrack detect`, or give --burnout-s)");
   }

@@ -35,6 +35,7 @@ void AddDetectCommands(CLI::App& app) {
     double saturation_dn = 65535.0;
     bool fit_sigma = false;
     int limb_exclusion_px = detect::DetectOptions{}.limb_exclusion_px;
+    detect::TrackerOptions tracker;
   };
   auto a = std::make_shared<DetectArgs>();
   CLI::App* cmd = app.add_subcommand(
@@ -61,6 +62,19 @@ void AddDetectCommands(CLI::App& app) {
   cmd->add_flag("--fit-sigma", a->fit_sigma, "fit the PSF sigma too");
   cmd->add_option("--limb-exclusion-px", a->limb_exclusion_px,
                   "no sources within this many px of the Earth's limb (cameras with a pose; 0: off)");
+  cmd->add_option("--gate-chi2", a->tracker.gate_chi2, "tracker: association gate (chi-square, 2 dof)")
+      ->check(PositiveFinite());
+  cmd->add_option("--confirm-hits", a->tracker.confirm_hits, "tracker: detections needed to confirm a track (M)")
+      ->check(CLI::Range(1, 10000));
+  cmd->add_option("--confirm-window-frames", a->tracker.confirm_window_frames,
+                  "tracker: ... within this many frames of the sequence (N >= M)")
+      ->check(CLI::Range(1, 10000));
+  cmd->add_option("--max-coast-s", a->tracker.max_coast_s,
+                  "tracker: a confirmed track ends after a gap this long [s] (or --max-coast-frames frames)")
+      ->check(NonNegativeFinite());
+  cmd->add_option("--max-coast-frames", a->tracker.max_coast_frames,
+                  "tracker: ... or this many frame intervals, when longer")
+      ->check(CLI::Range(0, 10000));
   cmd->add_option("--format", a->format, "frames to read: auto, png, fits or hdf5 (<camera>/frames.h5)");
   cmd->add_option("--camera", a->cameras, "only these camera ids (default: all)")->default_str("");
   cmd->add_option("--threads", a->threads, "worker threads (0 = all cores)")->check(CLI::Range(0, kMaxThreads));
@@ -70,6 +84,7 @@ void AddDetectCommands(CLI::App& app) {
     options.detect.threshold_snr = a->threshold_snr;
     options.detect.fit.fit_sigma = a->fit_sigma;
     options.detect.limb_exclusion_px = a->limb_exclusion_px;
+    options.tracker = a->tracker;
     options.format = detect::ParseFrameFormat(a->format);
     options.threads = a->threads;
     options.quiet = a->quiet;

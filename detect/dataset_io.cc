@@ -154,6 +154,17 @@ CameraDetectSummary RunCamera(const std::vector<FrameFile>& files, const CameraD
   }
   outputs->tracks = tracker.Tracks();
   const std::vector<Track>& tracks = outputs->tracks;
+  if (tracks.empty() && summary.detections > 0) {
+    // Say why, and what to change, rather than a silent "0 tracks".
+    const TrackerOptions& t = options.tracker;
+    std::cerr << "irtrack: warning: camera " << camera.id << ": " << summary.detections << " detections in "
+              << frames.size() << " frames but no track: a track needs " << t.confirm_hits
+              << " detections within " << t.confirm_window_frames << " frames (--confirm-hits, "
+              << "--confirm-window-frames), each within the gate of its prediction (--gate-chi2 " << t.gate_chi2
+              << "), and must move at least " << t.min_displacement_px << " px at " << t.min_speed_px_s
+              << " px/s or more; a target seen in too few frames, or jumping more than its gate between them, "
+              << "makes none\n";
+  }
   BurnoutOptions burnout = options.burnout;
   if (!(burnout.integration_time_s > 0.0)) burnout.integration_time_s = camera.integration_time_s;
   summary.burnout = EstimateBurnout(tracks, burnout);

@@ -34,6 +34,7 @@ void TrackerOptions::Validate() const {
   CheckRange("min_displacement_px", min_displacement_px, 0.0, 1e6);
   CheckRange("motion_chi2", motion_chi2, 0.0, 1e6);
   CheckRange("max_coast_s", max_coast_s, 0.0, 1e6);
+  CheckRange("max_coast_frames", max_coast_frames, 0, 10000);
   CheckRange("stationary_min_duration_s", stationary_min_duration_s, 0.0, 1e9);
 }
 
@@ -75,13 +76,20 @@ void Tracker::AddFrame(long long frame_index, double t_s, const std::vector<Dete
   IRTRACK_CHECK(frame_index > last_frame_)
       << "frames must come in increasing order: " << frame_index << " after " << last_frame_;
   last_frame_ = frame_index;
+  // The sequence's own frame count and interval (frame indices may skip).
+  if (frames_added_ > 0 && t_s > last_t_s_) {
+    frame_step_s_ = frame_step_s_ > 0.0 ? std::min(frame_step_s_, t_s - last_t_s_) : t_s - last_t_s_;
+  }
+  last_t_s_ = t_s;
+  const long long ordinal = frames_added_++;
+  const double max_coast_s = std::max(options_.max_coast_s, options_.max_coast_frames * frame_step_s_);
 
   // End tracks that can no longer be continued.
   for (State& track : tracks_) {
     if (!track.alive) continue;
-    const long long since = frame_index - track.hit_frames.back();
+    const long long since = ordinal - track.hit_frames.back();
     const double since_s = t_s - track.detections.back().t_s;
-    if (track.confirmed ? since_s > options_.max_coast_s
+    if (track.confirmed ? since_s > max_coast_s
                         : since > options_.confirm_window_frames - options_.confirm_hits + 1) {
       track.alive = false;
     }
@@ -124,13 +132,13 @@ void Tracker::AddFrame(long long frame_index, double t_s, const std::vector<Dete
     const Eigen::Matrix4d ikh = Eigen::Matrix4d::Identity() - k * h;
     track.p = ikh * track.p * ikh.transpose() + k * MeasurementCovariance(d) * k.transpose();
     track.detections.push_back(d);
-    track.hit_frames.push_back(frame_index);
+    track.hit_frames.push_back(ordinal);
   }
 
   // Confirmation: M of N and motion.
   for (State& track : tracks_) {
     if (!track.alive || track.confirmed) continue;
-    const long long window_start = frame_index - options_.confirm_window_frames + 1;
+    const long long window_start = ordinal - options_.confirm_window_frames + 1;
     const long long hits = std::count_if(track.hit_frames.begin(), track.hit_frames.end(),
                                          [&](long long f) { return f >= window_start; });
     if (hits < options_.confirm_hits) continue;
@@ -153,7 +161,7 @@ void Tracker::AddFrame(long long frame_index, double t_s, const std::vector<Dete
     track.p(2, 2) = track.p(3, 3) = sv2;
     track.t_s = t_s;
     track.detections.push_back(detections[j]);
-    track.hit_frames.push_back(frame_index);
+    track.hit_frames.push_back(ordinal);
     track.serial = next_serial_++;
     tracks_.push_back(std::move(track));
   }

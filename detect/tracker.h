@@ -27,6 +27,13 @@
 // confirm_window_frames frames (tentative, and it cannot confirm any more)
 // is ended. Only confirmed tracks are returned, with all their detections
 // (those before confirmation included), ids 1, 2, ... by first detection.
+//
+// "Frames" are the frames of the sequence as added (AddFrame calls), not
+// frame indices: a dataset rendered with --every 4 confirms in 5 of 8 of
+// its own frames, not 5 of the 2 frames that 8 indices span. The coast is
+// at least max_coast_frames of the sequence's frame interval (its smallest
+// time step so far), so a sparse sequence does not end every track
+// between two frames.
 #pragma once
 
 #include <Eigen/Core>
@@ -47,7 +54,8 @@ struct TrackerOptions {
   double min_speed_px_s = 0.3;            // [px/s] slower tracks are stationary blips
   double min_displacement_px = 1.5;       // [px] from the first detection, to confirm
   double motion_chi2 = 13.8;              // velocity significance (2 dof)
-  double max_coast_s = 2.0;               // [s] a confirmed track ends after this gap
+  double max_coast_s = 2.0;               // [s] a confirmed track ends after this gap,
+  int max_coast_frames = 3;               // or after this many frame intervals when longer
   // A confirmed track that lasts at least this long but whose net speed
   // (first to last detection) is below min_speed_px_s is not returned: a
   // fragment of the Earth's limb or of a cloud edge wanders a few px back
@@ -86,6 +94,9 @@ class Tracker {
   TrackerOptions options_;
   std::vector<State> tracks_;
   long long last_frame_ = -1;
+  long long frames_added_ = 0;  // ordinal of the current frame in the sequence
+  double last_t_s_ = 0.0;
+  double frame_step_s_ = 0.0;   // smallest time step between added frames (0: one frame so far)
   long long next_serial_ = 0;
 };
 

@@ -100,6 +100,7 @@ const Setters<detect::TrackerOptions>& TrackerSetters() {
       IRTRACK_OPTION(O, min_displacement_px, min_displacement_px),
       IRTRACK_OPTION(O, motion_chi2, motion_chi2),
       IRTRACK_OPTION(O, max_coast_s, max_coast_s),
+      IRTRACK_OPTION(O, max_coast_frames, max_coast_frames),
       IRTRACK_OPTION(O, stationary_min_duration_s, stationary_min_duration_s),
   };
   return setters;

@@ -101,6 +101,35 @@ TEST(Tracker, CoastsThroughMissingFrames) {
   EXPECT_EQ(tracks[0].detections.size(), 200u - 10u - 5u);
 }
 
+// A dataset written with --every 4 (frame indices 0, 4, 8, ...): confirmed
+// in 5 of 8 of its own frames; and a sequence 2 s apart with two empty
+// frames (a 6 s gap, 3 intervals) coasts on max_coast_frames where the
+// 2 s max_coast_s alone would end the track and start another.
+TEST(Tracker, SparseSequencesConfirmAndCoastInTheirOwnFrames) {
+  Tracker every4("cam", TrackerOptions{});
+  for (long long f = 0; f < 200; f += 4) every4.AddFrame(f, f / kFrameRateHz, {At(f, 10 + 0.25 * f, 20)});
+  ASSERT_EQ(every4.Tracks().size(), 1u);
+  EXPECT_EQ(every4.Tracks()[0].detections.size(), 50u);
+
+  const auto slow_sequence = [](Tracker* tracker) {
+    for (long long f = 0; f < 40; ++f) {
+      const bool empty = f == 20 || f == 21;
+      Detection d = At(f, 10 + 20.0 * f, 20);
+      d.t_s = 2.0 * f;
+      tracker->AddFrame(f, d.t_s, empty ? std::vector<Detection>{} : std::vector<Detection>{d});
+    }
+  };
+  Tracker slow("cam", TrackerOptions{});
+  slow_sequence(&slow);
+  ASSERT_EQ(slow.Tracks().size(), 1u);
+  EXPECT_EQ(slow.Tracks()[0].detections.size(), 38u);
+  TrackerOptions seconds_only;
+  seconds_only.max_coast_frames = 0;
+  Tracker strict("cam", seconds_only);
+  slow_sequence(&strict);
+  EXPECT_EQ(strict.Tracks().size(), 2u);
+}
+
 TEST(Tracker, StationaryTargetIsNotConfirmed) {
   Tracker tracker("cam", TrackerOptions{});
   std::mt19937_64 rng(8);

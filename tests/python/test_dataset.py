@@ -65,3 +65,33 @@ def test_camera_yaml_and_tracks_round_trip(cli_dataset):
         irtrack.Camera(width_px=64, height_px=64, frame_rate_hz=1.0, psf_sigma_px=0.0)
     detections = irtrack.read_detections(str(cli_dataset / "sat1" / "detections.csv"))
     assert detections.dtype == irtrack.DETECTIONS_DTYPE and len(detections) > 0
+
+
+def test_detect_says_why_there_is_no_track_and_estimate_why_no_burnout(cli_dataset, tmp_path):
+    """Four frames per camera cannot make a track (5 of 8 are needed): both commands say so."""
+    from conftest import cli
+    import shutil
+    import subprocess
+    work = tmp_path / "copy"
+    shutil.copytree(cli_dataset, work)
+    detect = subprocess.run([cli(), "detect", str(work), "--quiet", "--format", "png"], capture_output=True, text=True)
+    assert detect.returncode == 0
+    assert "but no track: a track needs 5 detections within 8 frames (--confirm-hits" in detect.stderr
+    estimate = subprocess.run([cli(), "estimate", str(work)], capture_output=True, text=True)
+    assert estimate.returncode != 0
+    assert "no camera saw the burn-out (found: false in" in estimate.stderr
+    assert "--burnout-s" in estimate.stderr
+
+
+def test_a_sparse_dataset_is_tracked(tmp_path):
+    """render --every 4 (0.4 s between frames): detect links the frames of the sequence, not of the index."""
+    from conftest import PAPER, run_cli
+    out = tmp_path / "sparse"
+    run_cli("render", str(PAPER), "--out", str(out), "--frames", "0:2000", "--every", "4", "--quiet")
+    run_cli("detect", str(out), "--quiet")
+    for camera in ("sat1", "sat2"):
+        tracks = irtrack.read_tracks(str(out / camera / "tracks.csv"))
+        assert len(tracks) > 300  # 500 frames, the target in most of them
+        assert set(np.diff(np.unique(tracks["frame"]))) >= {4}
+        burnout = irtrack.read_burnout(str(out / camera / "burnout.yaml"))
+        assert burnout["found"] and abs(burnout["t_s"] - 80.0) < 1.0
