@@ -4,7 +4,7 @@
 // Stone Soup's Detection carries its measurement model), so no later stage
 // looks them up in a side table.
 //
-// Pixel convention (the one of DESIGN.md and OpenCV): u = column, v = row,
+// Pixel convention (the one of docs/design.md and OpenCV): u = column, v = row,
 // the centre of pixel (0,0) is at (0,0).
 #pragma once
 

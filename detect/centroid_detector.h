@@ -58,7 +58,7 @@
 //     frame's edge (with the neighbours it has).
 //     Detections whose fitted SNR is below min_snr are dropped.
 //
-// Output: Detections with u, v [px] in the pixel convention of DESIGN.md,
+// Output: Detections with u, v [px] in the pixel convention of docs/design.md,
 // covariance [px^2], flux [e-] and snr = flux / its standard deviation;
 // sorted by decreasing flux. The detector never sees the truth.
 // Frames must be at least ~32 x 32 px (the local-background annulus).

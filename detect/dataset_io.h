@@ -10,10 +10,13 @@
 // A frame's time is first_frame_s + frame / frame_rate_hz (computed, never
 // accumulated) unless its FITS header has T_S.
 // Output per camera, each written atomically:
-//   detections.csv  frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr,flags
-//   tracks.csv      track_id,frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr
+//   detections.csv  frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr,flags,
+//                   plume_axis_u_px,plume_axis_v_px
+//   tracks.csv      track_id,frame,t_s,u_px,v_px,sigma_u_px,sigma_v_px,cov_uv_px2,flux_e,snr,
+//                   plume_axis_u_px,plume_axis_v_px
+//   (every column, unit and frame: docs/formats.md)
 //   burnout.yaml    the burn-out time, its 1-sigma and how it was found
-// Units: px (pixel convention of DESIGN.md), s, e- (DN when the gain is
+// Units: px (pixel convention of docs/design.md), s, e- (DN when the gain is
 // unknown). Frames are detected in parallel; the output order is by frame
 // and does not depend on the thread count.
 #pragma once

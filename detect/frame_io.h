@@ -11,7 +11,7 @@
 // the first extension) is read the same way.
 // HDF5: a camera's frames in one file (detect/hdf5_frames.h).
 // Pixel (x, y) of the array is u = x, v = y in both formats (FITS's first
-// row is stored first; no flip), the pixel convention of DESIGN.md.
+// row is stored first; no flip), the pixel convention of docs/design.md.
 #pragma once
 
 #include <filesystem>

@@ -4,7 +4,7 @@
 // detect/psf_fit.h fits points).
 //
 // Model (electrons on the pixel whose centre is (x, y), pixel convention of
-// DESIGN.md): a line source from the body along the image of the plume axis
+// docs/design.md): a line source from the body along the image of the plume axis
 // with an exponential profile, truncated at K = profile_lengths e-foldings,
 // each of its points an isotropic Gaussian of sigma s integrated exactly
 // over the pixel (detect/psf_model.h), plus a residual background b:

@@ -10,7 +10,7 @@
 //                         - erf((x - 1/2 - u) / (sqrt(2) sigma))]
 //
 // electrons: the Gaussian integrated exactly over the unit square of the
-// pixel (pixel convention of DESIGN.md: the centre of pixel (0,0) is at
+// pixel (pixel convention of docs/design.md: the centre of pixel (0,0) is at
 // (0,0), u along columns, v along rows). The model is separable, so a window
 // needs only one E per column and one per row. Valid for sigma > 0; below
 // ~0.3 px almost all the flux falls in one pixel and the position is poorly

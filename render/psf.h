@@ -8,7 +8,7 @@
 //   P(x; u, sigma) = 1/2 [erf((x + 1/2 - u) / (sqrt2 sigma))
 //                         - erf((x - 1/2 - u) / (sqrt2 sigma))],
 // the Gaussian integrated over the unit square of the pixel (pixel
-// convention of DESIGN.md: the centre of pixel (0,0) is at (0,0), u along
+// convention of docs/design.md: the centre of pixel (0,0) is at (0,0), u along
 // columns, pixel i covers u in [i - 1/2, i + 1/2)). This is the model the
 // detector fits (detect/psf_model.h); the two are kept equal by tests.
 // Separable: a window needs one erf per column edge and one per row edge

@@ -49,7 +49,7 @@ TEST(PixelFraction1D, SumsToOneAndIsCentredOnThePixelConvention) {
   EXPECT_NEAR(PixelFraction1D(0, -0.5, 0.7), PixelFraction1D(-1, -0.5, 0.7), 1e-15);
 }
 
-// The pixel convention of DESIGN.md, pinned: a blob at (u, v) over a grid of
+// The pixel convention of docs/design.md, pinned: a blob at (u, v) over a grid of
 // subpixel positions has its stamp centroid at (u, v) within 0.01 px (in
 // fact 1e-4 px at sigma = 0.7) and its sum equal to its electrons.
 TEST(RenderBlobs, CentroidAndFluxOverASubpixelGrid) {
