@@ -40,6 +40,7 @@ pkg_check_modules(CFITSIO REQUIRED IMPORTED_TARGET cfitsio)
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5)        # libhdf5-dev (serial)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)  # checksums of the PNG/zlib writers
 pkg_check_modules(ZLIB REQUIRED IMPORTED_TARGET zlib)
+pkg_check_modules(ERFA REQUIRED IMPORTED_TARGET erfa)        # liberfa-dev: Earth orientation of the FITS WCS
 find_package(CLI11 CONFIG REQUIRED)
 
 # Python: the interpreter that has NumPy (Debian's /usr/bin/python3 when the

@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: MIT
 #include "render/dataset_writer.h"
 
+#include "core/utc_time.h"
+#include "render/fits_wcs.h"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -50,7 +53,8 @@ std::vector<FitsCard> FitsCards(const FrameRenderer& renderer, size_t camera_ind
       {"CAMERA", cam.id, "camera id"},
       {"FRAME", truth.frame, "frame index"},
       {"EXPTIME", d.integration_time_s, "[s] integration time"},
-      {"EPOCH", renderer.scenario().epoch_utc, "scenario epoch (t = 0, launch), UTC"},
+      // EPOCH is FITS's (float) equinox: the scenario epoch has its own key.
+      {"EPOCHUTC", renderer.scenario().epoch_utc, "scenario epoch (t = 0, launch), UTC"},
       {"SCENARIO", renderer.scenario().name, "scenario name"},
       {"SEED", static_cast<long long>(renderer.scenario().seed), "scenario seed"},
       {"IRTRACKV", std::string(kVersion), "irtrack version"},
@@ -59,6 +63,37 @@ std::vector<FitsCard> FitsCards(const FrameRenderer& renderer, size_t camera_ind
       {"SAT_Y", cam.position_ecef.y(), "[m] satellite ECEF y"},
       {"SAT_Z", cam.position_ecef.z(), "[m] satellite ECEF z"},
   };
+  // Time of the frame (mid-exposure) and the celestial WCS at that time
+  // (render/fits_wcs.h: catalog GCRS directions, TAN).
+  const UtcTime mid = ParseUtc(renderer.scenario().epoch_utc, "scenario.epoch_utc").Plus(truth.t_s);
+  const UtcTime start = mid.Plus(-0.5 * d.integration_time_s);
+  const TanWcs wcs = FitTanWcs(cam, mid);
+  const std::vector<FitsCard> time_and_wcs = {
+      {"TIMESYS", std::string("UTC"), "time scale of DATE-OBS, MJD-OBS"},
+      {"DATE-OBS", mid.Iso(6).substr(0, 26), "mid-exposure (= T_S after EPOCHUTC)"},
+      {"MJD-OBS", mid.Mjd(), "[d] mid-exposure, MJD (UTC)"},
+      {"DATE-BEG", start.Iso(6).substr(0, 26), "start of the exposure"},
+      {"MJD-BEG", start.Mjd(), "[d] start of the exposure, MJD (UTC)"},
+      {"DATE-AVG", mid.Iso(6).substr(0, 26), "mid-exposure"},
+      {"MJD-AVG", mid.Mjd(), "[d] mid-exposure, MJD (UTC)"},
+      {"WCSAXES", 2LL, "celestial WCS: catalog GCRS directions"},
+      {"CTYPE1", std::string("RA---TAN"), "gnomonic"},
+      {"CTYPE2", std::string("DEC--TAN"), "gnomonic"},
+      {"CUNIT1", std::string("deg"), ""},
+      {"CUNIT2", std::string("deg"), ""},
+      {"CRPIX1", wcs.crpix1, "principal point, FITS x (= CX + 1)"},
+      {"CRPIX2", wcs.crpix2, "principal point, FITS y (= CY + 1)"},
+      {"CRVAL1", wcs.crval1_deg, "[deg] RA at CRPIX"},
+      {"CRVAL2", wcs.crval2_deg, "[deg] Dec at CRPIX"},
+      {"CD1_1", wcs.cd_deg(0, 0), "[deg/px]"},
+      {"CD1_2", wcs.cd_deg(0, 1), "[deg/px]"},
+      {"CD2_1", wcs.cd_deg(1, 0), "[deg/px]"},
+      {"CD2_2", wcs.cd_deg(1, 1), "[deg/px]"},
+      {"RADESYS", std::string("ICRS"), "GCRS axes (geocentric, ICRS-aligned)"},
+      {"WCSRESPX", wcs.max_residual_px, "[px] largest TAN fit residual over the frame"},
+      {"WCSEOP", std::string("UT1-UTC=0, xp=yp=0"), "Earth orientation assumed (ERFA IAU 2006/2000A)"},
+  };
+  cards.insert(cards.end(), time_and_wcs.begin(), time_and_wcs.end());
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {
       cards.push_back({"CFE" + std::to_string(i + 1) + std::to_string(j + 1), cam.cam_from_ecef(i, j),

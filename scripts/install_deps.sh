@@ -8,7 +8,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libceres-dev libyaml-cpp-dev libgeographiclib-dev
-  libcfitsio-dev libhdf5-dev libdeflate-dev zlib1g-dev libopencv-dev libcli11-dev libboost-dev
+  libcfitsio-dev libhdf5-dev libdeflate-dev zlib1g-dev liberfa-dev libopencv-dev libcli11-dev libboost-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   openmpi-bin libopenmpi-dev
   libplplot-dev plplot-driver-cairo chromium

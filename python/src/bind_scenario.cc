@@ -8,9 +8,11 @@
 
 #include "core/config_reader.h"
 #include "core/units.h"
+#include "core/utc_time.h"
 #include "detect/limb_mask.h"
 #include "python/src/convert.h"
 #include "python/src/handles.h"
+#include "render/fits_wcs.h"
 #include "render/png_encoder.h"
 #include "sim/earth.h"
 #include "sim/scenario.h"
@@ -377,6 +379,16 @@ psf_sigma_px=...).)doc")
       R"doc(Renders one frame of a camera: (uint16 array of shape (height, width), truth dict).
 Deterministic: the same counts as `irtrack render` for that frame. `out`,
 when given, is a C-contiguous uint16 array of that shape written in place.)doc");
+
+  // For the tests: irtrack's own catalog GCRS direction of a pixel at a UTC time.
+  m.def(
+      "_celestial_direction",
+      [](const CameraHandle& c, double u, double v, const std::string& utc) {
+        if (!c.pose) throw py::value_error("camera " + c.description.id + " has no pose");
+        const UtcTime t = ParseUtc(utc, "utc");
+        return Eigen::Vector3d(render::CelestialDirection(*c.pose, render::GcrsFromItrs(t), {u, v}));
+      },
+      py::arg("camera"), py::arg("u"), py::arg("v"), py::arg("utc"));
 
   m.def(
       "encode_png",

@@ -45,10 +45,10 @@ def paper() -> irtrack.Scenario:
 
 @pytest.fixture(scope="session")
 def cli_dataset(tmp_path_factory) -> Path:
-    """`irtrack render paper.yaml` (four frames per camera, PNG and HDF5), then `irtrack detect`."""
+    """`irtrack render paper.yaml` (four frames per camera, PNG, FITS and HDF5), then `irtrack detect`."""
     out = tmp_path_factory.mktemp("cli") / "paper"
     run_cli("render", str(PAPER), "--out", str(out), "--frames", FRAMES, "--every", EVERY,
-            "--format", "png,hdf5", "--quiet", "--threads", "2")
+            "--format", "png,fits,hdf5", "--quiet", "--threads", "2")
     run_cli("detect", str(out), "--format", "png", "--quiet", "--threads", "2")
     return out
 

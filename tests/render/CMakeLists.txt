@@ -12,6 +12,8 @@ foreach(name counter_rng noise psf clutter fixed_pattern radiometry atmosphere_t
   irtrack_add_test(NAME render/${name}_test SRCS ${name}_test.cc
     DEPS irtrack_render irtrack_render_testing)
 endforeach()
+# The celestial WCS against the reference cameras (estimate's fixture loads paper.yaml).
+irtrack_add_test(NAME render/fits_wcs_test SRCS fits_wcs_test.cc DEPS irtrack_render irtrack_apps irtrack_testutil)
 # The dataset's files are read back with the detector's readers.
 target_link_libraries(render_dataset_writer_test PRIVATE irtrack_detect)
 
