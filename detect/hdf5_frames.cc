@@ -10,6 +10,8 @@
 #include <map>
 #include <memory>
 #include <mutex>
+
+#include <sys/stat.h>
 #include <string>
 
 #include "core/error.h"
@@ -26,7 +28,29 @@ std::mutex& Hdf5Lock() {
   return lock;
 }
 
+// What the file on disk is: a file rewritten or replaced under the same
+// path (a dataset rendered again) is opened again, not read from the old
+// handles.
+struct FileIdentity {
+  dev_t device = 0;
+  ino_t inode = 0;
+  off_t size = 0;
+  long long mtime_ns = 0;
+  bool operator==(const FileIdentity&) const = default;
+};
+
+bool Identify(const fs::path& path, FileIdentity* id) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return false;
+  id->device = st.st_dev;
+  id->inode = st.st_ino;
+  id->size = st.st_size;
+  id->mtime_ns = static_cast<long long>(st.st_mtim.tv_sec) * 1000000000LL + st.st_mtim.tv_nsec;
+  return true;
+}
+
 struct OpenFile {
+  FileIdentity identity;
   hid_t file = -1;
   hid_t frames = -1;
   int rows = 0, cols = 0;
@@ -51,12 +75,18 @@ std::map<std::string, std::unique_ptr<OpenFile>>& OpenFiles() {
 OpenFile& Open(const fs::path& path) {
   std::map<std::string, std::unique_ptr<OpenFile>>& files = OpenFiles();
   const std::string key = fs::absolute(path).lexically_normal().string();
+  FileIdentity identity;
+  const bool exists = Identify(path, &identity);
   auto found = files.find(key);
-  if (found != files.end()) return *found->second;
+  if (found != files.end()) {
+    if (exists && found->second->identity == identity) return *found->second;
+    files.erase(found);  // gone or replaced since it was opened
+  }
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) Fail(path, "cannot read frames: no such file");
+  if (!exists || !fs::is_regular_file(path, ec)) Fail(path, "cannot read frames: no such file");
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported as exceptions
   auto f = std::make_unique<OpenFile>();
+  f->identity = identity;
   f->file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f->file < 0) Fail(path, "not an HDF5 file (or unreadable)");
   if (H5Lexists(f->file, "frames", H5P_DEFAULT) <= 0) Fail(path, "no dataset /frames (frame, row, column)");

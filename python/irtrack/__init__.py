@@ -166,6 +166,13 @@ def estimate(
     method: "subpixel" or "paper"; window: as --window; model: "ballistic"
       or "boost" (the powered flight from the plume).
     """
+    if not isinstance(tracks, Mapping):
+        raise TypeError("tracks must be a mapping {camera_id: tracks array} "
+                        f"(e.g. {{'sat1': irtrack.read_tracks(path)}}), not {type(tracks).__name__}")
+    if cameras is not None and not isinstance(cameras, Mapping):
+        raise TypeError(f"cameras must be a mapping {{camera_id: Camera}}, not {type(cameras).__name__}")
+    if burnout is not None and not isinstance(burnout, (int, float, Mapping)):
+        burnout = list(burnout)
     return _irtrack.estimate(dict(tracks), scenario, cameras=None if cameras is None else dict(cameras),
-                             burnout=burnout if not isinstance(burnout, (list, tuple)) else list(burnout),
+                             burnout=dict(burnout) if isinstance(burnout, Mapping) else burnout,
                              method=method, window=window, model=model)

@@ -5,6 +5,7 @@ integer indexing) without depending on torch."""
 from __future__ import annotations
 
 import csv
+import operator
 import os
 from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
@@ -49,7 +50,14 @@ class Dataset(Sequence):
 
     def __init__(self, path: Union[str, os.PathLike], *, cameras: Optional[Sequence[str]] = None,
                  format: str = "auto") -> None:
-        self.path = os.fspath(path)
+        if isinstance(cameras, str):
+            raise TypeError("cameras is a list of camera ids, e.g. cameras=['sat1']")
+        self._setup(os.fspath(path), None if cameras is None else list(cameras), format)
+
+    def _setup(self, path: str, cameras: Optional[List[str]], format: str) -> None:
+        self.path = path
+        self.format = format
+        self._wanted = cameras
         cameras_yaml = os.path.join(self.path, "cameras.yaml")
         self.cameras: Dict[str, _irtrack.Camera] = _irtrack.read_cameras(cameras_yaml)
         ids = list(self.cameras) if cameras is None else list(cameras)
@@ -70,11 +78,19 @@ class Dataset(Sequence):
     def __len__(self) -> int:
         return len(self._items)
 
+    # Picklable (DataLoader workers started with spawn or forkserver): the
+    # state is the path and the selection; the rest is read again.
+    def __getstate__(self) -> Dict[str, Any]:
+        return {"path": self.path, "cameras": self._wanted, "format": self.format}
+
+    def __setstate__(self, state: Dict[str, Any]) -> None:
+        self._setup(state["path"], state["cameras"], state["format"])
+
     def __getitem__(self, index: int) -> Tuple[np.ndarray, Dict[str, Any]]:  # type: ignore[override]
-        if isinstance(index, slice):
+        if isinstance(index, slice) or isinstance(index, float):
             raise TypeError("Dataset indices are integers (iterate, or index one item at a time)")
         n = len(self._items)
-        i = int(index)
+        i = operator.index(index)
         if i < 0:
             i += n
         if not 0 <= i < n:

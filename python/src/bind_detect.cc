@@ -3,6 +3,7 @@
 // detector's files and of frames (PNG, FITS, HDF5).
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
 #include <chrono>
 #include <functional>
@@ -13,6 +14,7 @@
 #include "detect/centroid_detector.h"
 #include "detect/dataset_io.h"
 #include "detect/frame_io.h"
+#include "detect/hdf5_frames.h"
 #include "detect/tracker.h"
 #include "python/src/convert.h"
 #include "python/src/handles.h"
@@ -170,6 +172,18 @@ class DetectorHandle {
   std::mutex busy_;
 };
 
+// A Tracker with the checks a Python caller needs (frames in order, one
+// thread at a time).
+struct TrackerHandle {
+  TrackerHandle(const std::string& id, const detect::TrackerOptions& options)
+      : camera_id(id), tracker(id, options) {}
+  std::string camera_id;
+  detect::Tracker tracker;
+  long long last_frame = 0;
+  long long frames = 0;
+  std::mutex busy;
+};
+
 py::dict BurnoutDict(const detect::BurnoutEstimate& b) {
   py::dict d;
   d["found"] = b.found;
@@ -184,16 +198,33 @@ py::dict BurnoutDict(const detect::BurnoutEstimate& b) {
   return d;
 }
 
+std::string PathText(const py::handle& item, const std::string& what) {
+  if (py::isinstance<py::str>(item) || py::hasattr(item, "__fspath__")) {
+    return py::str(py::module_::import("os").attr("fspath")(item)).cast<std::string>();
+  }
+  throw py::type_error(what + " must be a path (str or os.PathLike), not " +
+                       py::str(py::type::of(item).attr("__name__")).cast<std::string>());
+}
+
 detect::FrameFile FrameFileFrom(const py::handle& item) {
   detect::FrameFile f;
   if (py::isinstance<py::dict>(item)) {
     const py::dict d = py::reinterpret_borrow<py::dict>(item);
-    f.path = py::str(d["path"]).cast<std::string>();
-    f.index = d.contains("index") ? d["index"].cast<long long>() : 0;
-    f.slot = d.contains("slot") ? d["slot"].cast<long long>() : -1;
-    if (d.contains("t_s") && !d["t_s"].is_none()) f.t_s = d["t_s"].cast<double>();
+    if (!d.contains("path")) throw py::value_error("frame: a dict needs 'path' (an item of list_frames)");
+    f.path = PathText(d["path"], "frame['path']");
+    try {
+      f.index = d.contains("index") ? d["index"].cast<long long>() : 0;
+      f.slot = d.contains("slot") && !d["slot"].is_none() ? d["slot"].cast<long long>() : -1;
+      if (d.contains("t_s") && !d["t_s"].is_none()) f.t_s = d["t_s"].cast<double>();
+    } catch (const py::cast_error&) {
+      throw py::type_error("frame: 'index' and 'slot' must be integers and 't_s' a number");
+    }
   } else {
-    f.path = py::str(item).cast<std::string>();
+    f.path = PathText(item, "frame");
+  }
+  if (f.slot < 0 && detect::IsHdf5Extension(f.path)) {
+    throw py::value_error(f.path.string() + ": an HDF5 file holds many frames: give an item of "
+                          "list_frames(path) (with its 'slot')");
   }
   return f;
 }
@@ -205,7 +236,7 @@ void BindDetect(py::module_& m) {
 The point-source detector for one camera, with its scratch buffers reused
 from frame to frame (one per thread). Keyword options are DetectOptions'
 fields: threshold_snr, min_snr, limb_exclusion_px, fit_sigma, ...)doc")
-      .def(py::init<std::shared_ptr<CameraHandle>, const py::kwargs&>(), py::arg("camera"))
+      .def(py::init<std::shared_ptr<CameraHandle>, const py::kwargs&>(), py::arg("camera").none(false))
       .def("detect", &DetectorHandle::Detect, py::arg("frame"), py::kw_only(), py::arg("frame_index") = 0,
            py::arg("t_s") = py::none(),
            R"doc(Detections of one frame (uint16 counts, or float32 counts in DN) as a
@@ -213,7 +244,7 @@ structured array with detections.csv's columns. t_s defaults to the
 camera's time of frame_index.)doc")
       .def_property_readonly("camera", &DetectorHandle::camera);
 
-  py::class_<detect::Tracker>(m, "Tracker", R"doc(
+  py::class_<TrackerHandle>(m, "Tracker", R"doc(
 Links detections across frames into tracks (M-of-N confirmation, a
 constant-velocity Kalman filter per track). Keyword options are
 TrackerOptions' fields: gate_chi2, confirm_hits, max_coast_s, ...)doc")
@@ -221,18 +252,31 @@ TrackerOptions' fields: gate_chi2, confirm_hits, max_coast_s, ...)doc")
              detect::TrackerOptions options;
              ApplyOptions(TrackerSetters(), kwargs, "Tracker", &options);
              options.Validate();
-             return detect::Tracker(camera_id, options);
+             return std::make_unique<TrackerHandle>(camera_id, options);
            }),
            py::arg("camera_id") = "camera")
       .def(
           "add_frame",
-          [](detect::Tracker& t, long long frame_index, double t_s, const py::handle& detections) {
-            t.AddFrame(frame_index, t_s, DetectionsFromArray(detections, "", "detections"));
+          [](TrackerHandle& t, long long frame_index, double t_s, const py::handle& detections) {
+            if (!std::isfinite(t_s)) throw py::value_error("t_s = " + std::to_string(t_s) + " must be finite");
+            const std::vector<Detection> d = DetectionsFromArray(detections, t.camera_id, "detections");
+            std::unique_lock<std::mutex> lock(t.busy, std::try_to_lock);
+            if (!lock.owns_lock()) throw py::value_error("this Tracker is in use by another thread");
+            if (t.frames > 0 && frame_index <= t.last_frame) {
+              throw py::value_error("frame_index = " + std::to_string(frame_index) + " after " +
+                                    std::to_string(t.last_frame) + ": frames must come in increasing order");
+            }
+            {
+              py::gil_scoped_release release;
+              t.tracker.AddFrame(frame_index, t_s, d);
+            }
+            t.last_frame = frame_index;
+            ++t.frames;
           },
           py::arg("frame_index"), py::arg("t_s"), py::arg("detections"),
           "Adds one frame's detections (frames in increasing index; gaps allowed).")
       .def(
-          "tracks", [](const detect::Tracker& t) { return TracksToArray(t.Tracks()); },
+          "tracks", [](const TrackerHandle& t) { return TracksToArray(t.tracker.Tracks()); },
           "The confirmed tracks so far, a structured array with tracks.csv's columns.");
 
   m.def(
@@ -274,7 +318,7 @@ TrackerOptions' fields: gate_chi2, confirm_hits, max_coast_s, ...)doc")
 
   m.def(
       "list_frames",
-      [](const std::string& dir, const std::string& format) {
+      [](const std::filesystem::path& dir, const std::string& format) {
         const std::vector<detect::FrameFile> files = detect::ListFrames(dir, detect::ParseFrameFormat(format));
         py::list out;
         for (const detect::FrameFile& f : files) {
@@ -309,29 +353,41 @@ TrackerOptions' fields: gate_chi2, confirm_hits, max_coast_s, ...)doc")
 
   m.def(
       "read_detections",
-      [](const std::string& path) { return DetectionsToArray(detect::ReadDetectionsCsv(path, "")); },
+      [](const std::filesystem::path& path) { return DetectionsToArray(detect::ReadDetectionsCsv(path, "")); },
       py::arg("path"), "A detections.csv as a structured array.");
   m.def(
-      "read_tracks", [](const std::string& path) { return TracksToArray(detect::ReadTracksCsv(path, "")); },
+      "read_tracks",
+      [](const std::filesystem::path& path) { return TracksToArray(detect::ReadTracksCsv(path, "")); },
       py::arg("path"), "A tracks.csv as a structured array.");
   m.def(
-      "read_burnout", [](const std::string& path) { return BurnoutDict(detect::ReadBurnoutYaml(path)); },
+      "read_burnout",
+      [](const std::filesystem::path& path) { return BurnoutDict(detect::ReadBurnoutYaml(path)); },
       py::arg("path"), "A burnout.yaml as a dict.");
   m.def(
       "read_cameras",
-      [](const std::string& path) {
+      [](const std::filesystem::path& path) {
         const std::vector<detect::CameraDescription> descriptions = detect::LoadCameras(path);
-        const std::vector<sim::SatelliteCamera> poses = sim::ReadCamerasYaml(path);
-        const YAML::Node entries = YAML::LoadFile(path)["cameras"];
+        const YAML::Node entries = YAML::LoadFile(path.string())["cameras"];
         py::dict out;
         for (size_t i = 0; i < descriptions.size(); ++i) {
+          const detect::CameraDescription& c = descriptions[i];
           std::optional<sim::SatelliteCamera> pose;
-          for (const auto& p : poses) {
-            if (p.id == descriptions[i].id) pose = p;
+          if (c.has_pose) {  // the entry's pose and intrinsics, as ReadCamerasYaml reads them
+            sim::SatelliteCamera s;
+            s.id = c.id;
+            s.position_ecef = c.position_ecef_m;
+            s.cam_from_ecef = c.cam_from_ecef;
+            s.intrinsics = {c.fx_px, c.fy_px, c.cx_px, c.cy_px};
+            s.width_px = c.width_px;
+            s.height_px = c.height_px;
+            s.frame_rate_hz = c.frame_rate_hz;
+            s.first_frame_s = c.first_frame_s;
+            s.num_frames = c.num_frames;
+            pose = s;
           }
           py::object sensor = py::none();
           if (entries[i]["sensor"]) sensor = ToPython(entries[i]["sensor"]);
-          out[py::str(descriptions[i].id)] = CameraFromDescription(descriptions[i], pose, sensor);
+          out[py::str(c.id)] = CameraFromDescription(c, pose, sensor);
         }
         return out;
       },

@@ -4,6 +4,8 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 
 #include "apps/dataset_inputs.h"
@@ -66,11 +68,28 @@ std::vector<Track> AllTracks(const py::dict& tracks) {
   return all;
 }
 
-apps::CameraBurnout BurnoutFromDict(const py::handle& item) {
+// A burn-out time the readers would accept (detect's ReadBurnoutYaml).
+void CheckBurnout(double t_s, double sigma_s, const std::string& where) {
+  if (!(std::isfinite(t_s) && std::abs(t_s) <= 1e9)) {
+    throw py::value_error(where + ": t_s = " + std::to_string(t_s) + " must be finite, within 1e9 s");
+  }
+  if (!(std::isfinite(sigma_s) && sigma_s >= 0.0 && sigma_s <= 1e9)) {
+    throw py::value_error(where + ": sigma_s = " + std::to_string(sigma_s) + " must be in [0, 1e9] s");
+  }
+}
+
+apps::CameraBurnout BurnoutFromDict(const py::handle& item, const std::string& where) {
   const py::dict d = py::reinterpret_borrow<py::dict>(item);
-  const std::string method = d.contains("method") ? d["method"].cast<std::string>() : "track_end";
-  return {{d["t_s"].cast<double>(), d.contains("sigma_s") ? d["sigma_s"].cast<double>() : 0.0},
-          method == "log_flux_step" || method == "subframe_flux"};
+  if (!d.contains("t_s")) throw py::value_error(where + ": needs 't_s' (a burnout dict: find_burnout, read_burnout)");
+  try {
+    const std::string method = d.contains("method") ? d["method"].cast<std::string>() : "track_end";
+    const double t = d["t_s"].cast<double>();
+    const double sigma = d.contains("sigma_s") ? d["sigma_s"].cast<double>() : 0.0;
+    CheckBurnout(t, sigma, where);
+    return {{t, sigma}, method == "log_flux_step" || method == "subframe_flux"};
+  } catch (const py::cast_error&) {
+    throw py::type_error(where + ": t_s and sigma_s must be numbers, method a str");
+  }
 }
 
 // The burn-out the fit starts from: a time [s], one burnout dict, a list of
@@ -80,16 +99,24 @@ estimate::BurnoutEstimate ResolveBurnout(const py::object& burnout, const py::di
                                          const std::vector<Track>& all,
                                          const std::map<std::string, double>& integration_s) {
   std::vector<apps::CameraBurnout> per_camera;
-  if (py::isinstance<py::float_>(burnout) || py::isinstance<py::int_>(burnout)) {
-    return {burnout.cast<double>(), 0.0};
+  if ((py::isinstance<py::float_>(burnout) || py::isinstance<py::int_>(burnout)) && !py::isinstance<py::bool_>(burnout)) {
+    const double t = burnout.cast<double>();
+    CheckBurnout(t, 0.0, "burnout");
+    return {t, 0.0};
   }
   if (py::isinstance<py::dict>(burnout)) {
-    per_camera.push_back(BurnoutFromDict(burnout));
+    const py::dict d = py::reinterpret_borrow<py::dict>(burnout);
+    if (d.contains("found") && !d["found"].cast<bool>()) {
+      throw py::value_error("burnout: this burnout dict says found: False (give a time [s] instead)");
+    }
+    per_camera.push_back(BurnoutFromDict(burnout, "burnout"));
   } else if (py::isinstance<py::list>(burnout) || py::isinstance<py::tuple>(burnout)) {
+    size_t i = 0;
     for (const auto& item : burnout) {
-      if (!py::isinstance<py::dict>(item)) throw py::type_error("burnout: a list of burnout dicts");
+      const std::string where = "burnout[" + std::to_string(i++) + "]";
+      if (!py::isinstance<py::dict>(item)) throw py::type_error(where + ": a list of burnout dicts");
       const py::dict d = py::reinterpret_borrow<py::dict>(item);
-      if (!d.contains("found") || d["found"].cast<bool>()) per_camera.push_back(BurnoutFromDict(item));
+      if (!d.contains("found") || d["found"].cast<bool>()) per_camera.push_back(BurnoutFromDict(item, where));
     }
   } else if (burnout.is_none()) {
     for (const auto& kv : tracks) {
@@ -167,7 +194,11 @@ estimate_boost.yaml's) keys; state, covariance and impact as arrays.)doc")
             integration_s[e->cameras[i].id] = CameraFromScenario(*scenario, i)->description.integration_time_s;
           }
         } else {
+          if (!py::isinstance<py::dict>(cameras)) throw py::type_error("cameras must be a dict {camera_id: Camera}");
           for (const auto& kv : py::reinterpret_borrow<py::dict>(cameras)) {
+            if (!py::isinstance<CameraHandle>(kv.second) || kv.second.is_none()) {
+              throw py::type_error("cameras['" + py::str(kv.first).cast<std::string>() + "'] must be an irtrack.Camera");
+            }
             const auto camera = kv.second.cast<std::shared_ptr<CameraHandle>>();
             if (!camera->pose) {
               throw py::value_error("cameras['" + py::str(kv.first).cast<std::string>() +
@@ -178,8 +209,19 @@ estimate_boost.yaml's) keys; state, covariance and impact as arrays.)doc")
           }
         }
         const estimate::BurnoutEstimate b = ResolveBurnout(burnout, tracks, e->tracks, integration_s);
+        // A burn-out far from every detection is a mistake (the boost fit
+        // would grid the whole interval).
+        double first = HUGE_VAL, last = -HUGE_VAL;
+        for (const Track& t : e->tracks) {
+          for (const Detection& d : t.detections) first = std::min(first, d.t_s), last = std::max(last, d.t_s);
+        }
+        if (first <= last && (b.t_s < first - 600.0 || b.t_s > last + 600.0)) {
+          throw py::value_error("burnout t_s = " + std::to_string(b.t_s) + " s is more than 600 s outside the tracks (" +
+                                std::to_string(first) + " to " + std::to_string(last) + " s)");
+        }
         estimate::EstimationConfig config = scenario->file().estimate;
         if (!window.is_none()) {
+          if (!py::isinstance<py::str>(window)) throw py::type_error("window must be a str, e.g. 'ballistic' or 'first:120'");
           if (model == "boost") throw py::value_error("window applies to model='ballistic' only");
           config.window = estimate::WindowOptions::Parse(window.cast<std::string>(), "window");
         }
@@ -192,7 +234,7 @@ estimate_boost.yaml's) keys; state, covariance and impact as arrays.)doc")
         }
         return e;
       },
-      py::arg("tracks"), py::arg("scenario"), py::kw_only(), py::arg("cameras") = py::none(),
+      py::arg("tracks"), py::arg("scenario").none(false), py::kw_only(), py::arg("cameras") = py::none(),
       py::arg("burnout") = py::none(), py::arg("method") = "subpixel", py::arg("window") = py::none(),
       py::arg("model") = "ballistic",
       R"doc(Fits the trajectory to tracks ({camera_id: tracks array}) with the

@@ -3,6 +3,7 @@
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
 #include <cmath>
 
@@ -188,6 +189,14 @@ py::dict TrackColumns(const std::vector<sim::TrackPoint>& track) {
 
 py::object ParseYamlText(const std::string& text) { return ToPython(YAML::Load(text)); }
 
+// A numpy array of native-order uint16 (by kind and size: a dtype that came
+// through pickle or carries metadata is not numpy's builtin object).
+bool IsNativeUint16(const py::handle& object) {
+  if (!py::isinstance<py::array>(object)) return false;
+  const py::dtype dtype = py::reinterpret_borrow<py::array>(object).dtype();
+  return dtype.kind() == 'u' && dtype.itemsize() == 2 && dtype.attr("isnative").cast<bool>();
+}
+
 }  // namespace
 
 void BindScenario(py::module_& m) {
@@ -197,8 +206,8 @@ validated as the CLI parses it. Build one with Scenario.load(path) or
 Scenario.from_dict(d); a bad key raises irtrack.ScenarioError naming it.)doc")
       .def_static(
           "load",
-          [](const std::string& path) {
-            return std::make_shared<ScenarioHandle>(apps::LoadScenarioFile(path), path);
+          [](const std::filesystem::path& path) {
+            return std::make_shared<ScenarioHandle>(apps::LoadScenarioFile(path.string()), path.string());
           },
           py::arg("path"), "Reads and validates a scenario YAML file.")
       .def_static(
@@ -236,9 +245,11 @@ saturation and, for cameras of a scenario or a cameras.yaml, the pose
 own frames with Camera(width_px=..., height_px=..., frame_rate_hz=...,
 psf_sigma_px=...).)doc")
       .def(py::init([](int width_px, int height_px, double frame_rate_hz, double psf_sigma_px,
-                       const std::string& id, double first_frame_s, double gain_e_per_dn, double read_noise_e,
-                       double saturation_dn, double integration_time_s) {
-             // Through the camera YAML reader: the same ranges and messages.
+                       const std::string& id, double first_frame_s, std::optional<double> gain_e_per_dn,
+                       std::optional<double> read_noise_e, double saturation_dn,
+                       std::optional<double> integration_time_s) {
+             // Through the camera YAML reader: the same ranges and messages
+             // (a value given is always checked; None leaves it unknown).
              YAML::Node node;
              node["schema_version"] = 1;
              node["id"] = id;
@@ -247,20 +258,20 @@ psf_sigma_px=...).)doc")
              node["frame_rate_hz"] = frame_rate_hz;
              node["first_frame_s"] = first_frame_s;
              node["psf_sigma_px"] = psf_sigma_px;
-             if (gain_e_per_dn > 0.0) node["gain_e_per_dn"] = gain_e_per_dn;
-             if (read_noise_e > 0.0) node["read_noise_e"] = read_noise_e;
+             if (gain_e_per_dn) node["gain_e_per_dn"] = *gain_e_per_dn;
+             if (read_noise_e) node["read_noise_e"] = *read_noise_e;
              node["saturation_dn"] = saturation_dn;
-             if (integration_time_s > 0.0) node["integration_time_s"] = integration_time_s;
+             if (integration_time_s) node["integration_time_s"] = *integration_time_s;
              return CameraFromDescription(detect::ParseCameraYaml(ConfigReader(node, "", "irtrack.Camera")),
                                           std::nullopt, py::none());
            }),
            py::kw_only(), py::arg("width_px"), py::arg("height_px"), py::arg("frame_rate_hz"),
            py::arg("psf_sigma_px"), py::arg("id") = "camera", py::arg("first_frame_s") = 0.0,
-           py::arg("gain_e_per_dn") = 0.0, py::arg("read_noise_e") = 0.0, py::arg("saturation_dn") = 65535.0,
-           py::arg("integration_time_s") = 0.0)
+           py::arg("gain_e_per_dn") = py::none(), py::arg("read_noise_e") = py::none(),
+           py::arg("saturation_dn") = 65535.0, py::arg("integration_time_s") = py::none())
       .def_static(
           "load_yaml",
-          [](const std::string& path) {
+          [](const std::filesystem::path& path) {
             return CameraFromDescription(detect::LoadCameraYaml(path), std::nullopt, py::none());
           },
           py::arg("path"), "A camera YAML as `irtrack detect --camera-yaml` reads it.")
@@ -319,8 +330,8 @@ psf_sigma_px=...).)doc")
   m.def(
       "_simulate",
       [](ScenarioHandle& s, double rate_hz) {
-        if (!(rate_hz > 0.0 && std::isfinite(rate_hz))) {
-          throw py::value_error("rate_hz = " + std::to_string(rate_hz) + " must be positive");
+        if (!(rate_hz > 0.0 && rate_hz <= 1000.0)) {
+          throw py::value_error("rate_hz = " + std::to_string(rate_hz) + " must be in (0, 1000] Hz");
         }
         const sim::TruthTrajectory& truth = s.Truth();
         const std::vector<sim::SatelliteCamera>& cameras = s.Cameras();
@@ -353,10 +364,7 @@ psf_sigma_px=...).)doc")
         if (out.is_none()) {
           array = NewFrameArray(c.height_px, c.width_px, &view);
         } else {
-          if (!py::isinstance<py::array_t<std::uint16_t>>(out) ||
-              !py::reinterpret_borrow<py::array>(out).dtype().is(py::dtype::of<std::uint16_t>())) {
-            throw py::type_error("out must be a numpy.ndarray of uint16");
-          }
+          if (!IsNativeUint16(out)) throw py::type_error("out must be a numpy.ndarray of native uint16");
           py::array a = py::reinterpret_borrow<py::array>(out);
           if (a.ndim() != 2 || a.shape(0) != c.height_px || a.shape(1) != c.width_px) {
             throw py::value_error("out must have shape (" + std::to_string(c.height_px) + ", " +
@@ -396,11 +404,15 @@ when given, is a C-contiguous uint16 array of that shape written in place.)doc")
         if (compression < 0 || compression > 9) {
           throw py::value_error("compression = " + std::to_string(compression) + " must be 0-9");
         }
-        if (!py::isinstance<py::array>(frame) ||
-            !py::reinterpret_borrow<py::array>(frame).dtype().is(py::dtype::of<std::uint16_t>())) {
-          throw py::type_error("encode_png takes a numpy.ndarray of uint16");
+        if (!IsNativeUint16(frame)) throw py::type_error("encode_png takes a numpy.ndarray of native uint16");
+        const py::array a = py::reinterpret_borrow<py::array>(frame);
+        if (a.ndim() != 2 || a.shape(0) < 1 || a.shape(1) < 1 || a.shape(0) > 32768 || a.shape(1) > 32768) {
+          throw py::value_error("encode_png takes a 2-D frame of 1 to 32768 px a side");
         }
-        const FrameView view = FrameFromArray(frame, "frame");
+        const py::array_t<std::uint16_t, py::array::c_style | py::array::forcecast> c(a);
+        const FrameView view{cv::Mat1w(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)),
+                                       const_cast<std::uint16_t*>(c.data())),
+                             c};
         std::vector<std::uint8_t> png;
         {
           py::gil_scoped_release release;

@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <algorithm>
+#include <limits>
 #include <map>
 
 namespace irtrack::python {
@@ -69,13 +71,30 @@ py::object ToPython(const YAML::Node& node) {
   }
 }
 
-YAML::Node ToYaml(const py::handle& value, const std::string& where) {
+namespace {
+
+// Deeper than any scenario (and than yaml-cpp reads back): a cycle or a runaway structure.
+constexpr int kMaxYamlDepth = 200;
+
+YAML::Node ToYamlAt(const py::handle& value, const std::string& where, int depth);
+
+}  // namespace
+
+YAML::Node ToYaml(const py::handle& value, const std::string& where) { return ToYamlAt(value, where, 0); }
+
+namespace {
+
+YAML::Node ToYamlAt(const py::handle& value, const std::string& where, int depth) {
+  if (depth > kMaxYamlDepth) {
+    throw py::value_error(where + ": nested deeper than " + std::to_string(kMaxYamlDepth) +
+                          " levels (a dict or list that contains itself?)");
+  }
   if (value.is_none()) return YAML::Node(YAML::NodeType::Null);
   if (py::isinstance<py::bool_>(value)) return YAML::Node(value.cast<bool>() ? "true" : "false");
   // NumPy scalars and 0-d arrays: their Python value.
   if (py::hasattr(value, "dtype") && py::hasattr(value, "item") &&
       py::int_(py::getattr(value, "ndim", py::int_(0))).cast<int>() == 0) {
-    return ToYaml(value.attr("item")(), where);
+    return ToYamlAt(value.attr("item")(), where, depth + 1);
   }
   if (py::isinstance<py::int_>(value)) return YAML::Node(py::str(value).cast<std::string>());
   if (py::isinstance<py::float_>(value)) {
@@ -92,22 +111,25 @@ YAML::Node ToYaml(const py::handle& value, const std::string& where) {
     YAML::Node node(YAML::NodeType::Map);
     for (const auto& kv : py::reinterpret_borrow<py::dict>(value)) {
       if (!py::isinstance<py::str>(kv.first)) {
-        throw py::type_error(where + ": keys must be str, not " + TypeName(kv.first));
+        throw py::type_error((where.empty() ? std::string("scenario") : where) + ": keys must be str, not " +
+                             TypeName(kv.first));
       }
       const std::string key = kv.first.cast<std::string>();
-      node[key] = ToYaml(kv.second, where.empty() ? key : where + "." + key);
+      node[key] = ToYamlAt(kv.second, where.empty() ? key : where + "." + key, depth + 1);
     }
     return node;
   }
   if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value) || py::isinstance<py::array>(value)) {
     YAML::Node node(YAML::NodeType::Sequence);
     size_t i = 0;
-    for (const auto& item : value) node.push_back(ToYaml(item, where + "[" + std::to_string(i++) + "]"));
+    for (const auto& item : value) node.push_back(ToYamlAt(item, where + "[" + std::to_string(i++) + "]", depth + 1));
     return node;
   }
   throw py::type_error(where + ": a " + TypeName(value) +
                        " cannot be a scenario value (use dict, list, str, int, float, bool or None)");
 }
+
+}  // namespace
 
 FrameView FrameFromArray(const py::handle& object, const std::string& name) {
   if (!py::isinstance<py::array>(object)) {
@@ -143,6 +165,9 @@ FrameView FrameFromArray(const py::handle& object, const std::string& name) {
     return view;
   }
   if (dtype.kind() == 'f' && dtype.itemsize() == 4) {
+    if (!dtype.attr("isnative").cast<bool>()) {
+      throw py::type_error(name + " is big-endian float32: use frame.astype('=f4')");
+    }
     py::array_t<float, py::array::c_style | py::array::forcecast> values(array);
     py::array_t<std::uint16_t> counts({rows, cols});
     const float* in = values.data();
@@ -299,15 +324,31 @@ std::vector<Track> TracksFromArray(const py::handle& array, const std::string& c
   const auto ids = Column<std::int64_t>(rows, "track_id", name);
   const std::vector<Detection> detections = RowsToDetections(rows, camera_id, name, /*with_flags=*/false);
   std::vector<Track> tracks;
-  std::map<int, size_t> index;
+  std::map<std::int64_t, size_t> index;
   for (size_t i = 0; i < detections.size(); ++i) {
-    const int id = static_cast<int>(ids.at(static_cast<py::ssize_t>(i)));
+    const std::int64_t id = ids.at(static_cast<py::ssize_t>(i));
+    if (id < 0 || id > std::numeric_limits<int>::max()) {
+      throw py::value_error(name + "[" + std::to_string(i) + "]: track_id = " + std::to_string(id) +
+                            " must be in [0, 2^31)");
+    }
     auto it = index.find(id);
     if (it == index.end()) {
       it = index.emplace(id, tracks.size()).first;
-      tracks.push_back(Track{id, camera_id, {}});
+      tracks.push_back(Track{static_cast<int>(id), camera_id, {}});
     }
     tracks[it->second].detections.push_back(detections[i]);
+  }
+  // Each track's detections by frame, whatever the rows' order (the burn-out
+  // and the estimate read them as a time series); a frame twice is an error.
+  for (Track& t : tracks) {
+    std::stable_sort(t.detections.begin(), t.detections.end(),
+                     [](const Detection& a, const Detection& b) { return a.frame_index < b.frame_index; });
+    for (size_t i = 1; i < t.detections.size(); ++i) {
+      if (t.detections[i].frame_index == t.detections[i - 1].frame_index) {
+        throw py::value_error(name + ": track " + std::to_string(t.track_id) + " has frame " +
+                              std::to_string(t.detections[i].frame_index) + " twice");
+      }
+    }
   }
   return tracks;
 }

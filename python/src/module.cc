@@ -4,6 +4,9 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <cstring>
+#include <stdexcept>
+
 #include "core/config_reader.h"
 #include "core/error.h"
 #include "core/version.h"
@@ -42,16 +45,26 @@ PYBIND11_MODULE(_irtrack, m) {
       NewException(m, "RuntimeFailure", py::make_tuple(py::handle(error), py::handle(PyExc_RuntimeError)),
                    "A stage could not finish (e.g. the vehicle never lands).");
   py::register_exception_translator([](std::exception_ptr p) {
+    // A message may quote bytes of a file that are not UTF-8: they are kept
+    // as \x.. escapes (PyErr_SetString would lose the whole message).
+    const auto raise = [](PyObject* type, const char* what) {
+      PyObject* message = PyUnicode_DecodeUTF8(what, static_cast<Py_ssize_t>(std::strlen(what)), "backslashreplace");
+      PyErr_SetObject(type, message);
+      Py_XDECREF(message);
+    };
     try {
       if (p) std::rethrow_exception(p);
     } catch (const irtrack::ConfigError& e) {
-      PyErr_SetString(scenario_error, e.what());
+      raise(scenario_error, e.what());
     } catch (const irtrack::InputError& e) {
-      PyErr_SetString(input_error, e.what());
+      raise(input_error, e.what());
     } catch (const irtrack::RuntimeFailure& e) {
-      PyErr_SetString(runtime_failure, e.what());
+      raise(runtime_failure, e.what());
     } catch (const irtrack::Error& e) {
-      PyErr_SetString(error, e.what());
+      raise(error, e.what());
+    } catch (const std::logic_error& e) {
+      // An internal check (IRTRACK_CHECK) that a caller's input reached.
+      raise(error, e.what());
     }
   });
   irtrack::python::RegisterDtypes();
