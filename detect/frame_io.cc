@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <fstream>
 #include <charconv>
 #include <limits>
 #include <map>
@@ -62,7 +63,28 @@ cv::Mat1w ReadPng16(const fs::path& path) {
   if (!fs::is_regular_file(path, ec)) {
     throw InputError(path.string() + ": cannot read frame: no such file");
   }
-  const cv::Mat image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  // The size from the PNG's IHDR before anything is decoded: a header that
+  // claims 100000 x 100000 px is refused by CheckFrameSize here, not by an
+  // OpenCV assertion (or an allocation) inside imread.
+  {
+    std::ifstream in(path, std::ios::binary);
+    unsigned char head[24] = {0};
+    in.read(reinterpret_cast<char*>(head), sizeof(head));
+    static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (in.gcount() == sizeof(head) && std::equal(kSignature, kSignature + 8, head) &&
+        std::equal(head + 12, head + 16, reinterpret_cast<const unsigned char*>("IHDR"))) {
+      const auto be32 = [&](int at) {
+        return (static_cast<long long>(head[at]) << 24) | (head[at + 1] << 16) | (head[at + 2] << 8) | head[at + 3];
+      };
+      CheckFrameSize(path, be32(16), be32(20));
+    }
+  }
+  cv::Mat image;
+  try {
+    image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    throw InputError(path.string() + ": cannot decode the image (" + e.err + ")");
+  }
   if (image.empty()) {
     throw InputError(path.string() +
                      ": cannot decode the image (corrupt or truncated PNG, or not an image)");

@@ -153,3 +153,14 @@ def test_dataset_pickles_and_checks_its_arguments(cli_dataset, tmp_path):
     lab = irtrack.Dataset(bare)
     assert len(lab) == 1 and not lab.cameras["lab"].has_pose
     assert lab[0][1]["frame"] == 300
+
+
+def test_a_png_that_claims_a_huge_frame_is_refused_before_decoding(tmp_path):
+    import struct
+    import zlib
+    ihdr = struct.pack(">IIBBBBB", 100000, 100000, 16, 0, 0, 0, 0)
+    png = b"\x89PNG\r\n\x1a\n" + struct.pack(">I", 13) + b"IHDR" + ihdr + struct.pack(">I", zlib.crc32(b"IHDR" + ihdr))
+    path = tmp_path / "000001.png"
+    path.write_bytes(png)
+    with pytest.raises(irtrack.InputError, match="outside the readers' limits"):
+        irtrack.read_frame(path)
