@@ -48,15 +48,21 @@ estimate::BurnoutEstimate CombineBurnouts(const std::vector<CameraBurnout>& per_
 }
 
 DatasetInputs LoadDatasetInputs(const fs::path& dir, const std::string& scenario_path,
-                                double burnout_override_s, bool tracks_required) {
+                                double burnout_override_s, bool tracks_required, bool scenario_required) {
   if (!fs::is_directory(dir)) throw InputError(dir.string() + ": not a dataset directory");
   DatasetInputs in;
   const fs::path scenario = scenario_path.empty() ? dir / "scenario.yaml" : fs::path(scenario_path);
   if (!fs::exists(scenario)) {
-    throw InputError(scenario.string() + ": missing (datasets written by irtrack carry their scenario; "
-                     "give --scenario for others)");
+    if (scenario_required || !scenario_path.empty()) {
+      throw InputError(scenario.string() + ": missing (datasets written by irtrack carry their scenario; "
+                       "give --scenario for others)");
+    }
+    in.has_scenario = false;
+    in.scenario.sim.name = fs::absolute(dir).lexically_normal().filename().string();
+    in.scenario.sim.epoch_utc = "2030-01-01T00:00:00Z";
+  } else {
+    in.scenario = LoadScenarioFile(scenario.string());
   }
-  in.scenario = LoadScenarioFile(scenario.string());
   in.cameras = sim::ReadCamerasYaml(dir / "cameras.yaml");
   std::vector<CameraBurnout> burnouts;
   std::vector<std::string> without_burnout;  // burnout.yaml files that say found: false

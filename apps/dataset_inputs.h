@@ -16,7 +16,12 @@
 namespace irtrack::apps {
 
 struct DatasetInputs {
+  // The dataset's scenario.yaml; without one (frames and detections from
+  // elsewhere, see LoadDatasetInputs), a default world: WGS84 gravity, the
+  // light time and aberration on, no pose knowledge errors, the default
+  // estimate: settings, terminal phase at 100 km.
   ScenarioFile scenario;
+  bool has_scenario = true;
   std::vector<sim::SatelliteCamera> cameras;
   std::vector<Track> tracks;             // all cameras
   estimate::BurnoutEstimate burnout;     // combined over cameras
@@ -27,8 +32,11 @@ struct DatasetInputs {
 // camera's tracks.csv and burnout.yaml. A camera without tracks.csv is a
 // warning (it is blind; the estimator then says whether the rest suffice).
 // burnout_override_s >= 0 replaces the detected burn-out time.
+// scenario_required = false (irtrack estimate): a directory without
+// scenario.yaml is estimated from tracks.csv and cameras.yaml alone.
 DatasetInputs LoadDatasetInputs(const std::filesystem::path& dir, const std::string& scenario_path,
-                                double burnout_override_s, bool tracks_required = true);
+                                double burnout_override_s, bool tracks_required = true,
+                                bool scenario_required = true);
 
 // One camera's burn-out and whether it was seen as the plume's flux drop
 // (rather than only as the end of a track, which is a bound at best).

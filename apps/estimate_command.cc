@@ -9,8 +9,10 @@
 #include "apps/dataset_inputs.h"
 #include "apps/estimate_exports.h"
 #include "apps/scenario_file.h"
+#include "core/config_reader.h"
 #include "core/error.h"
 #include "core/output_dir.h"
+#include "core/utc_time.h"
 #include "estimate/boost_run.h"
 #include "estimate/estimate_io.h"
 #include "estimate/evaluation/report.h"
@@ -28,6 +30,8 @@ void AddEstimateCommands(CLI::App& app) {
     std::string window;
     std::string scenario;
     std::string out;
+    std::string config;
+    std::string epoch_utc;
     double burnout_s = -1.0;
   };
   auto e = std::make_shared<EstimateArgs>();
@@ -46,12 +50,41 @@ void AddEstimateCommands(CLI::App& app) {
   est->add_option("--scenario", e->scenario, "scenario YAML (default: DATASET/scenario.yaml)");
   est->add_option("--out", e->out, "output file (default: DATASET/estimate.yaml, or estimate_paper.yaml)")
       ->check(NonEmpty());
+  est->add_option("--config", e->config,
+                  "without a scenario.yaml (tracks from elsewhere): a YAML whose estimate: section sets the fit "
+                  "(default: the defaults of docs/formats.md)");
+  est->add_option("--epoch-utc", e->epoch_utc,
+                  "without a scenario.yaml: the UTC time of t_s = 0, for the exports' labels")
+      ->default_str("2030-01-01T00:00:00Z");
   est->add_option("--burnout-s", e->burnout_s, "burn-out time [s] instead of the detected one")
       ->default_str("")
       ->check(PositiveFinite());
   est->callback([e]() {
     const fs::path dir(e->dataset);
-    const DatasetInputs in = LoadDatasetInputs(dir, e->scenario, e->burnout_s);
+    if ((!e->config.empty() || !e->epoch_utc.empty()) && (!e->scenario.empty() || fs::exists(dir / "scenario.yaml"))) {
+      throw ConfigError("--config and --epoch-utc are for directories without a scenario.yaml; this one has " +
+                        (e->scenario.empty() ? (dir / "scenario.yaml").string() : e->scenario));
+    }
+    DatasetInputs in = LoadDatasetInputs(dir, e->scenario, e->burnout_s, /*tracks_required=*/true,
+                                         /*scenario_required=*/false);
+    if (!in.has_scenario) {
+      // Real data: tracks.csv + cameras.yaml, no simulated world.
+      if (!e->config.empty()) {
+        const ConfigReader root = ConfigReader::FromFile(e->config);
+        in.scenario.estimate = estimate::ParseEstimationConfig(root);
+        if (!root.Has("estimate")) root.Fail("estimate", "is missing (the settings of the fit)");
+      }
+      if (in.scenario.estimate.drag == estimate::EstimationConfig::Drag::kVehicle) {
+        throw ConfigError(e->config + ": estimate.drag: vehicle needs a scenario's vehicle: section; without a "
+                          "scenario use ballistic_coefficient (or none)");
+      }
+      if (!e->epoch_utc.empty()) {
+        ParseUtc(e->epoch_utc, "--epoch-utc");
+        in.scenario.sim.epoch_utc = e->epoch_utc;
+      }
+      std::cerr << "irtrack: note: " << dir.string() << " has no scenario.yaml: estimating from cameras.yaml and "
+                << "tracks.csv alone (" << (e->config.empty() ? "default estimate: settings" : e->config) << ")\n";
+    }
     estimate::EstimationConfig config = in.scenario.estimate;
     if (e->model == "boost") {
       if (!e->window.empty()) throw ConfigError("--window applies to --model ballistic only");

@@ -163,7 +163,7 @@ std::vector<SatelliteCamera> ReadCamerasYaml(const fs::path& path) {
     c.height_px = static_cast<int>(r.Integer("height_px", 1, 1 << 20));
     c.frame_rate_hz = r.Number("frame_rate_hz", 1e-6, 1e6);
     c.first_frame_s = r.Number("first_frame_s", -1e9, 1e9);
-    c.num_frames = r.Integer("num_frames", 0, 1LL << 40);
+    c.num_frames = r.IntegerOr("num_frames", 0, 0, 1LL << 40);  // optional: cameras.yaml of frames from elsewhere
     cameras.push_back(std::move(c));
   }
   return cameras;

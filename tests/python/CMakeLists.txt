@@ -8,7 +8,7 @@ if(NOT irtrack_pytest_rv EQUAL 0)
                  "(apt-get install python3-pytest)")
   return()
 endif()
-foreach(name scenario render detect estimate dataset fits_wcs robustness)
+foreach(name scenario render detect estimate dataset fits_wcs robustness real_data)
   add_test(NAME python/${name}
     COMMAND ${IRTRACK_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
             ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py)
