@@ -71,6 +71,9 @@ std::string EstimateYaml(const EstimationResult& result) {
     out << YAML::Key << "velocity_mps" << YAML::Value;
     EmitSeq(out, e.state.data() + 3, 3);
     out << YAML::EndMap;
+    // Each matrix's rows and columns, in order (docs/formats.md).
+    out << YAML::Key << "covariance_names" << YAML::Value << YAML::Flow
+        << std::vector<std::string>{"x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps"};
     out << YAML::Key << "covariance" << YAML::Value;
     EmitMatrix(out, e.covariance);
     // The drag factor (drag = exp(q) x the model's) and the joint 7x7
@@ -86,6 +89,8 @@ std::string EstimateYaml(const EstimationResult& result) {
       out << YAML::Key << "ballistic_coefficient_kgpm2" << YAML::Value << beta / std::exp(e.log_drag_factor);
     }
     out << YAML::EndMap;
+    out << YAML::Key << "full_covariance_names" << YAML::Value << YAML::Flow
+        << std::vector<std::string>{"x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "ln_drag_factor"};
     out << YAML::Key << "full_covariance" << YAML::Value;
     EmitMatrix(out, e.full_covariance);
     // The centroid error model the fit used (estimate/error_model.h) and,
@@ -148,6 +153,8 @@ std::string EstimateYaml(const EstimationResult& result) {
     out << YAML::Key << "lon_deg" << YAML::Value << RadToDeg(p.geodetic.longitude_rad);
     out << YAML::Key << "ellipse" << YAML::Value << YAML::BeginMap;
     out << YAML::Key << "confidence" << YAML::Value << "1-sigma";
+    out << YAML::Key << "axes" << YAML::Value
+        << "a_km, b_km: semi-major and semi-minor axes; azimuth_deg: of the major axis, clockwise from north, [0, 180)";
     out << YAML::Key << "a_km" << YAML::Value << p.ellipse.a_m / 1e3;
     out << YAML::Key << "b_km" << YAML::Value << p.ellipse.b_m / 1e3;
     out << YAML::Key << "azimuth_deg" << YAML::Value << RadToDeg(p.ellipse.azimuth_rad);
