@@ -21,7 +21,8 @@
 //   runs.partial.csv   every finished job's rows, appended (one write and an
 //                      fsync per job) as jobs finish: what a restart skips
 //   runs.csv           all rows, sorted by (combination, run, method in the
-//                      order subpixel, paper): deterministic, byte for byte
+//                      definition's order of methods, e.g. subpixel, paper,
+//                      boost): deterministic, byte for byte
 //   timing.csv         combination,run,seed,method,run_time_s,estimate_time_s:
 //                      the only figures that vary between executions, kept
 //                      out of runs.csv so that it is byte-identical between a

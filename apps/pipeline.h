@@ -76,8 +76,10 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
 // Writes a finished run as a dataset-like directory: the simulate files,
 // each camera's detections.csv, tracks.csv and burnout.yaml, estimate.yaml
 // (subpixel) and estimate_paper.yaml, estimate_boost.yaml (with
-// estimate_boost_observations.csv), report.yaml (with its boost: section)
-// and report_paper.yaml, and run_summary.txt (the printed table).
+// estimate_boost_observations.csv), report.yaml (with its boost: section
+// when the subpixel method ran) and report_paper.yaml, beside each usable
+// estimate its trajectory and ellipse exports (apps/estimate_exports.h),
+// and run_summary.txt (the printed table).
 void WriteRun(const std::filesystem::path& dir, const ScenarioFile& scenario, const RunResult& run,
               const std::string& summary_text);
 

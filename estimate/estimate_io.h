@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: MIT
 // Files of `irtrack estimate` and `irtrack evaluate`:
 // (Tracks come from detect/dataset_io.h, which writes and reads tracks.csv.)
-//   estimate.yaml              (write/read) method, epoch_s, state, covariance, rms_residual_px,
-//                              iterations, converged, impact {time_s, lat_deg, lon_deg,
-//                              ellipse {a_km, b_km, azimuth_deg}, cep50_km, cep90_km}, ...
+//   estimate.yaml              (write/read) method, epoch_s, state, covariance_names, covariance,
+//                              rms_residual_px, iterations, converged, impact {time_s,
+//                              sigma_time_s, lat_deg, lon_deg, ellipse {confidence, axes,
+//                              a_km, b_km, azimuth_deg}, ellipse90, cep50_km, cep90_km}, ...
+//                              (every key: docs/formats.md)
 //   estimate_observations.csv  (write/read) the observations as fitted, with residuals
 //   report.yaml                (write) the evaluation against the truth (with a
 //                              boost: section for the boost fit when it ran)

@@ -4,7 +4,9 @@
 //                cep50_km,cep90_km,crlb_cep50_km,inside_90,nees,... (one row per run and method)
 //   summary.csv  combination,method,<varied keys>,runs,failures,median_impact_error_km,
 //                p90_impact_error_km,mean_nees,nees_lo95,nees_hi95,nees_consistent,coverage_90,
-//                median_cep50_km,median_crlb_cep50_km,median_ratio_to_crlb
+//                median_cep50_km,median_crlb_cep50_km,median_ratio_to_crlb,rms_position_error_m,
+//                median_crlb_position_sigma_m,median_crlb_with_pose_cep50_km,
+//                median_ratio_to_crlb_with_pose (docs/formats.md)
 // The varied keys are the columns between `method` and `converged` in
 // runs.csv and between `method` and `runs` in summary.csv (the same keys).
 //
