@@ -45,10 +45,10 @@ long long ThreadCpuNs() {
   return static_cast<long long>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
 }
 
-// The detector's static description of a rendered camera: exactly what a
-// dataset's cameras.yaml would give it (never the truth).
-detect::CameraDescription DescribeCamera(const render::FrameRenderer& renderer, size_t index) {
-  const sim::SatelliteCamera& camera = renderer.camera(index);
+}  // namespace
+
+detect::CameraDescription DescribeCamera(const sim::SatelliteCamera& camera, const YAML::Node& sensor,
+                                         const std::string& where) {
   YAML::Node entry;
   entry["id"] = camera.id;
   entry["width_px"] = camera.width_px;
@@ -66,11 +66,9 @@ detect::CameraDescription DescribeCamera(const render::FrameRenderer& renderer, 
   entry["fy_px"] = camera.intrinsics[1];
   entry["cx_px"] = camera.intrinsics[2];
   entry["cy_px"] = camera.intrinsics[3];
-  entry["sensor"] = renderer.SensorYaml(index);
-  return detect::ParseCameraDescription(ConfigReader(entry, "cameras[" + std::to_string(index) + "]", "(in-process)"));
+  if (sensor && !sensor.IsNull()) entry["sensor"] = sensor;
+  return detect::ParseCameraDescription(ConfigReader(entry, "", where));
 }
-
-}  // namespace
 
 RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& options) {
   if (!scenario.render) {
@@ -89,7 +87,7 @@ RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& optio
   detect_options.Validate();
 
   std::vector<detect::CameraDescription> descriptions;
-  for (size_t c = 0; c < run.cameras.size(); ++c) descriptions.push_back(DescribeCamera(renderer, c));
+  for (size_t c = 0; c < run.cameras.size(); ++c) descriptions.push_back(DescribeCamera(renderer.camera(c), renderer.SensorYaml(c), "cameras[" + std::to_string(c) + "] (in-process)"));
   std::vector<cv::Mat1b> limb_masks;
   for (const detect::CameraDescription& d : descriptions) {
     limb_masks.push_back(detect::LimbExclusionMask(d, detect_options.limb_exclusion_px));

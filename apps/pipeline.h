@@ -15,13 +15,17 @@
 #include <string>
 #include <vector>
 
+#include <yaml-cpp/yaml.h>
+
 #include "apps/scenario_file.h"
 #include "core/detection.h"
 #include "detect/burnout.h"
+#include "detect/dataset_io.h"
 #include "estimate/boost_run.h"
 #include "estimate/estimation_run.h"
 #include "estimate/evaluation/report.h"
 #include "sim/flight.h"
+#include "sim/satellite_camera.h"
 
 namespace irtrack::apps {
 
@@ -72,6 +76,13 @@ struct RunResult {
 };
 
 RunResult RunPipeline(const ScenarioFile& scenario, const PipelineOptions& options);
+
+// The detector's static description of a camera: exactly what a dataset's
+// cameras.yaml entry gives it (pose, intrinsics, frame timing and, when
+// `sensor` is not null, the renderer's sensor block; never the truth).
+// `where` names it in errors. Used by the pipeline and the Python package.
+detect::CameraDescription DescribeCamera(const sim::SatelliteCamera& camera, const YAML::Node& sensor,
+                                         const std::string& where);
 
 // Writes a finished run as a dataset-like directory: the simulate files,
 // each camera's detections.csv, tracks.csv and burnout.yaml, estimate.yaml

@@ -7,6 +7,7 @@
 
 #include <cmath>
 
+#include "apps/pipeline.h"
 #include "core/config_reader.h"
 #include "core/units.h"
 #include "core/utc_time.h"
@@ -86,20 +87,12 @@ std::shared_ptr<CameraHandle> CameraFromDescription(const detect::CameraDescript
 
 std::shared_ptr<CameraHandle> CameraFromScenario(ScenarioHandle& scenario, size_t index) {
   const sim::SatelliteCamera& camera = scenario.Cameras().at(index);
-  // The entry irtrack render writes to cameras.yaml, read back as irtrack
-  // detect reads it: the same description, to the digit.
-  std::vector<YAML::Node> extra;
-  if (scenario.file().render) {
-    YAML::Node sensor;
-    sensor["sensor"] = scenario.Renderer().SensorYaml(index);
-    extra.push_back(sensor);
-  }
-  const std::string text = sim::CamerasYaml({camera}, extra);
-  const ConfigReader root = ConfigReader::FromString(text, scenario.source() + " (camera " + camera.id + ")");
-  const std::vector<ConfigReader> entries = root.MapList("cameras");
-  const detect::CameraDescription description = detect::ParseCameraDescription(entries.front());
-  py::object sensor = py::none();
-  if (!extra.empty()) sensor = ToPython(extra.front()["sensor"]);
+  // As irtrack run describes its cameras: what cameras.yaml gives irtrack detect.
+  const YAML::Node sensor_yaml =
+      scenario.file().render ? scenario.Renderer().SensorYaml(index) : YAML::Node(YAML::NodeType::Null);
+  const detect::CameraDescription description =
+      apps::DescribeCamera(camera, sensor_yaml, scenario.source() + " (camera " + camera.id + ")");
+  const py::object sensor = scenario.file().render ? ToPython(sensor_yaml) : py::object(py::none());
   return CameraFromDescription(description, camera, sensor);
 }
 
@@ -187,8 +180,6 @@ py::dict TrackColumns(const std::vector<sim::TrackPoint>& track) {
   return out;
 }
 
-py::object ParseYamlText(const std::string& text) { return ToPython(YAML::Load(text)); }
-
 // A numpy array of native-order uint16 (by kind and size: a dtype that came
 // through pickle or carries metadata is not numpy's builtin object).
 bool IsNativeUint16(const py::handle& object) {
@@ -218,7 +209,7 @@ Scenario.from_dict(d); a bad key raises irtrack.ScenarioError naming it.)doc")
           },
           py::arg("d"), py::arg("name") = "<dict>",
           "A scenario from a dict with the YAML file's keys (errors name `name`).")
-      .def("to_dict", [](const ScenarioHandle& s) { return ParseYamlText(s.file().sim.resolved_yaml); },
+      .def("to_dict", [](const ScenarioHandle& s) { return YamlTextToPython(s.file().sim.resolved_yaml); },
            "The scenario as parsed, as a dict (what datasets store as scenario.yaml).")
       .def_property_readonly("yaml", [](const ScenarioHandle& s) { return s.file().sim.resolved_yaml; },
                              "The scenario as parsed, as YAML text.")
@@ -337,7 +328,7 @@ psf_sigma_px=...).)doc")
         const std::vector<sim::SatelliteCamera>& cameras = s.Cameras();
         py::dict out;
         out["trajectory"] = TrajectoryColumns(truth, rate_hz);
-        out["events"] = ParseYamlText(sim::EventsYaml(truth));
+        out["events"] = YamlTextToPython(sim::EventsYaml(truth));
         py::dict tracks;
         for (const sim::SatelliteCamera& camera : cameras) {
           std::vector<sim::TrackPoint> track;
