@@ -104,10 +104,12 @@ DatasetInputs LoadDatasetInputs(const fs::path& dir, const std::string& scenario
   return in;
 }
 
-fs::path ObservationsPathFor(const fs::path& estimate_yaml) {
+fs::path BesideEstimate(const fs::path& estimate_yaml, const std::string& suffix) {
   fs::path p = estimate_yaml;
-  return p.replace_filename(p.stem().string() + "_observations.csv");
+  return p.replace_filename(p.stem().string() + suffix);
 }
+
+fs::path ObservationsPathFor(const fs::path& estimate_yaml) { return BesideEstimate(estimate_yaml, "_observations.csv"); }
 
 std::string EstimateSummaryText(const estimate::EstimationResult& result) {
   std::ostringstream out;

@@ -53,6 +53,9 @@ estimate::BurnoutEstimate CombineBurnouts(const std::vector<CameraBurnout>& per_
 // A camera's burn-out from the detector's burnout.yaml; nullopt if it found none.
 std::optional<CameraBurnout> ReadBurnoutYaml(const std::filesystem::path& path);
 
+// A file beside an estimate: ("estimate.yaml", "_trajectory.csv") ->
+// "estimate_trajectory.csv" in the same directory.
+std::filesystem::path BesideEstimate(const std::filesystem::path& estimate_yaml, const std::string& suffix);
 // "estimate.yaml" -> "estimate_observations.csv" beside it.
 std::filesystem::path ObservationsPathFor(const std::filesystem::path& estimate_yaml);
 

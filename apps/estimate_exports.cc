@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/dataset_inputs.h"
 #include "core/output_dir.h"
 #include "core/utc_time.h"
 #include "estimate/estimation_config.h"
@@ -15,16 +16,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path Beside(const fs::path& estimate_yaml, const std::string& suffix) {
-  fs::path p = estimate_yaml;
-  return p.replace_filename(p.stem().string() + suffix);
-}
-
 const char* const kSuffixes[] = {"_trajectory.csv", "_trajectory.oem", "_impact.geojson", "_impact.kml"};
 
 void RemoveStale(const fs::path& estimate_yaml) {
   std::error_code ec;
-  for (const char* suffix : kSuffixes) fs::remove(Beside(estimate_yaml, suffix), ec);
+  for (const char* suffix : kSuffixes) fs::remove(BesideEstimate(estimate_yaml, suffix), ec);
 }
 
 void Write(const fs::path& estimate_yaml, const ScenarioFile& scenario, const std::string& method,
@@ -36,10 +32,10 @@ void Write(const fs::path& estimate_yaml, const ScenarioFile& scenario, const st
   header.object_name = scenario.sim.name;
   header.object_id = scenario.sim.name + "/" + method;
   header.comment = "irtrack " + method + " estimate: the fitted trajectory from its epoch to the predicted impact";
-  WriteFileAtomically(Beside(estimate_yaml, "_trajectory.csv"), estimate::TrajectoryCsv(samples, epoch));
-  WriteFileAtomically(Beside(estimate_yaml, "_trajectory.oem"), estimate::OemText(samples, epoch, header));
-  WriteFileAtomically(Beside(estimate_yaml, "_impact.geojson"), estimate::RegionsGeoJson(regions, epoch, title));
-  WriteFileAtomically(Beside(estimate_yaml, "_impact.kml"), estimate::RegionsKml(regions, epoch, title));
+  WriteFileAtomically(BesideEstimate(estimate_yaml, "_trajectory.csv"), estimate::TrajectoryCsv(samples, epoch));
+  WriteFileAtomically(BesideEstimate(estimate_yaml, "_trajectory.oem"), estimate::OemText(samples, epoch, header));
+  WriteFileAtomically(BesideEstimate(estimate_yaml, "_impact.geojson"), estimate::RegionsGeoJson(regions, epoch, title));
+  WriteFileAtomically(BesideEstimate(estimate_yaml, "_impact.kml"), estimate::RegionsKml(regions, epoch, title));
 }
 
 }  // namespace

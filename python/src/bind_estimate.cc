@@ -148,7 +148,7 @@ estimate_boost.yaml's) keys; state, covariance and impact as arrays.)doc")
       .def_property_readonly("usable", &EstimateHandle::usable)
       .def_property_readonly("failure", &EstimateHandle::failure)
       .def_property_readonly("yaml", &EstimateHandle::yaml, "estimate.yaml's text, as irtrack estimate writes it")
-      .def("to_dict", [](const EstimateHandle& e) { return ToPython(YAML::Load(e.yaml())); })
+      .def("to_dict", [](const EstimateHandle& e) { return YamlTextToPython(e.yaml()); })
       .def_property_readonly("epoch_s",
                              [](const EstimateHandle& e) {
                                return e.ballistic ? e.ballistic->estimate.epoch_s : e.boost->estimate.burnout_time_s;
@@ -255,7 +255,7 @@ scenario's estimate: settings, as irtrack estimate does.)doc");
             report = estimate::MakeReport(truth, *e.ballistic, crlb);
           }
         }
-        return ToPython(YAML::Load(estimate::ReportYaml(report)));
+        return YamlTextToPython(estimate::ReportYaml(report));
       },
       py::arg("estimate"),
       "The estimate against its scenario's truth: report.yaml's keys (errors, NEES, Cramer-Rao bound).");

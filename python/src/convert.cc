@@ -80,6 +80,8 @@ YAML::Node ToYamlAt(const py::handle& value, const std::string& where, int depth
 
 }  // namespace
 
+py::object YamlTextToPython(const std::string& text) { return ToPython(YAML::Load(text)); }
+
 YAML::Node ToYaml(const py::handle& value, const std::string& where) { return ToYamlAt(value, where, 0); }
 
 namespace {

@@ -40,6 +40,8 @@ void RegisterDtypes();
 // YAML -> Python: maps to dicts (in order), sequences to lists, plain
 // scalars to int, float, bool or None when they read as one, else str.
 py::object ToPython(const YAML::Node& node);
+// The same of YAML text (what irtrack's YAML writers return).
+py::object YamlTextToPython(const std::string& text);
 // Python -> YAML (dict, list/tuple, str, bool, int, float, None, NumPy
 // scalars and 1-D arrays); `where` names the value in errors (TypeError).
 YAML::Node ToYaml(const py::handle& value, const std::string& where);
