@@ -12,6 +12,7 @@
 
 #include "core/csv.h"
 #include "core/error.h"
+#include "core/markup.h"
 #include "core/units.h"
 #include "estimate/impact.h"
 
@@ -42,17 +43,6 @@ std::string JsonString(const std::string& s) {
     }
   }
   return out + "\"";
-}
-
-std::string XmlText(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else out += c;
-  }
-  return out;
 }
 
 // The OEM's CREATION_DATE: now, or SOURCE_DATE_EPOCH (seconds since 1970).
@@ -242,17 +232,17 @@ std::string RegionsGeoJson(const std::vector<GroundRegion>& regions, const UtcTi
 std::string RegionsKml(const std::vector<GroundRegion>& regions, const UtcTime& epoch, const std::string& title) {
   std::ostringstream out;
   out << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<kml xmlns=\"http://www.opengis.net/kml/2.2\">\n<Document>\n"
-      << "<name>" << XmlText(title) << "</name>\n";
+      << "<name>" << EscapeXml(title) << "</name>\n";
   for (const GroundRegion& r : regions) {
     const GroundEllipse e = EllipseFromCovariance(r.covariance_en);
-    out << "<Placemark><name>" << XmlText(r.name) << "</name><description>" << XmlText(epoch.Plus(r.t_s).Iso(3))
+    out << "<Placemark><name>" << EscapeXml(r.name) << "</name><description>" << EscapeXml(epoch.Plus(r.t_s).Iso(3))
         << " +/- " << Format("%.3g", r.sigma_t_s) << " s; 1-sigma semi-axes " << Format("%.4g", e.a_m) << " x "
         << Format("%.4g", e.b_m) << " m, major axis at " << Format("%.4g", RadToDeg(e.azimuth_rad))
         << " deg from north; CEP50 " << Format("%.4g", e.cep50_m) << " m</description><Point><coordinates>"
         << Format("%.10f", RadToDeg(r.centre.longitude_rad)) << "," << Format("%.10f", RadToDeg(r.centre.latitude_rad))
         << ",0</coordinates></Point></Placemark>\n";
     for (const double p : kRingProbabilities) {
-      out << "<Placemark><name>" << XmlText(r.name) << " " << static_cast<int>(std::lround(100 * p))
+      out << "<Placemark><name>" << EscapeXml(r.name) << " " << static_cast<int>(std::lround(100 * p))
           << " %</name><Polygon><outerBoundaryIs><LinearRing><coordinates>";
       for (const Eigen::Vector2d& v : EllipseRing(r, p)) {
         out << Format("%.10f", v.x()) << "," << Format("%.10f", v.y()) << ",0 ";

@@ -42,22 +42,6 @@ window.addEventListener('load', function () {
 
 }  // namespace
 
-std::string EscapeHtml(std::string_view text) {
-  std::string out;
-  out.reserve(text.size());
-  for (const char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
 HtmlPage::HtmlPage(std::string title) : title_(std::move(title)) {}
 
 void HtmlPage::CloseFigureRow() {
@@ -72,7 +56,7 @@ void HtmlPage::Heading(int level, const std::string& text) {
   body_ += '<';
   body_ += tag;
   body_ += '>';
-  body_ += EscapeHtml(text);
+  body_ += EscapeXml(text);
   body_ += "</";
   body_ += tag;
   body_ += ">\n";
@@ -80,35 +64,35 @@ void HtmlPage::Heading(int level, const std::string& text) {
 
 void HtmlPage::Paragraph(const std::string& text) {
   CloseFigureRow();
-  body_ += "<p>" + EscapeHtml(text) + "</p>\n";
+  body_ += "<p>" + EscapeXml(text) + "</p>\n";
 }
 
 void HtmlPage::Preformatted(const std::string& text) {
   CloseFigureRow();
-  body_ += "<pre>" + EscapeHtml(text) + "</pre>\n";
+  body_ += "<pre>" + EscapeXml(text) + "</pre>\n";
 }
 
 void HtmlPage::Figure(const std::string& png_bytes, const std::string& alt, const std::string& caption) {
   if (!in_figure_row_) body_ += "<div class=\"figures\">\n";
   in_figure_row_ = true;
   ++figures_;
-  body_ += "<figure><img alt=\"" + EscapeHtml(alt) + "\" src=\"" + DataUri("image/png", png_bytes) +
-           "\"><figcaption>" + EscapeHtml(caption) + "</figcaption></figure>\n";
+  body_ += "<figure><img alt=\"" + EscapeXml(alt) + "\" src=\"" + DataUri("image/png", png_bytes) +
+           "\"><figcaption>" + EscapeXml(caption) + "</figcaption></figure>\n";
 }
 
 void HtmlPage::AddTable(const Table& table) {
   CloseFigureRow();
   body_ += "<table>\n";
-  if (!table.caption.empty()) body_ += "<caption>" + EscapeHtml(table.caption) + "</caption>\n";
+  if (!table.caption.empty()) body_ += "<caption>" + EscapeXml(table.caption) + "</caption>\n";
   body_ += "<thead><tr>";
-  for (const std::string& h : table.header) body_ += "<th>" + EscapeHtml(h) + "</th>";
+  for (const std::string& h : table.header) body_ += "<th>" + EscapeXml(h) + "</th>";
   body_ += "</tr></thead>\n<tbody>\n";
   for (const std::vector<std::string>& row : table.rows) {
     IRTRACK_CHECK(row.size() == table.header.size())
         << "table '" << table.caption << "': a row of " << row.size() << " cells under " << table.header.size()
         << " headers";
     body_ += "<tr>";
-    for (const std::string& cell : row) body_ += "<td>" + EscapeHtml(cell) + "</td>";
+    for (const std::string& cell : row) body_ += "<td>" + EscapeXml(cell) + "</td>";
     body_ += "</tr>\n";
   }
   body_ += "</tbody></table>\n";
@@ -116,12 +100,12 @@ void HtmlPage::AddTable(const Table& table) {
 
 std::string HtmlPage::Render() const {
   std::string html = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" +
-                     EscapeHtml(title_) + "</title>\n<style>" + kStyle + "</style>\n</head>\n";
+                     EscapeXml(title_) + "</title>\n<style>" + kStyle + "</style>\n</head>\n";
   html += "<body data-images-expected=\"" + std::to_string(figures_) + "\">\n";
-  html += "<h1>" + EscapeHtml(title_) + "</h1>\n";
+  html += "<h1>" + EscapeXml(title_) + "</h1>\n";
   html += body_;
   if (in_figure_row_) html += "</div>\n";
-  html += "<p class=\"generator\">Written by irtrack " + EscapeHtml(kVersion) + " (irtrack report).</p>\n";
+  html += "<p class=\"generator\">Written by irtrack " + EscapeXml(kVersion) + " (irtrack report).</p>\n";
   html += std::string("<script>") + kScript + "</script>\n</body>\n</html>\n";
   return html;
 }

@@ -16,10 +16,11 @@
 #include <string_view>
 #include <vector>
 
+#include "core/markup.h"  // EscapeXml
+
 namespace irtrack::report {
 
-// Escapes & < > " ' for text and attribute values.
-std::string EscapeHtml(std::string_view text);
+// Text is escaped with EscapeXml (core/markup.h).
 
 struct Table {
   std::string caption;

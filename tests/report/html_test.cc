@@ -14,9 +14,9 @@ int Count(const std::string& text, const std::string& what) {
   return n;
 }
 
-TEST(EscapeHtml, EscapesMarkupAndQuotes) {
-  EXPECT_EQ(EscapeHtml("a<b>&\"c\"'d'"), "a&lt;b&gt;&amp;&quot;c&quot;&#39;d&#39;");
-  EXPECT_EQ(EscapeHtml("±3σ [m/s]"), "±3σ [m/s]");  // UTF-8 passes through
+TEST(EscapeXml, EscapesMarkupAndQuotes) {
+  EXPECT_EQ(EscapeXml("a<b>&\"c\"'d'"), "a&lt;b&gt;&amp;&quot;c&quot;&#39;d&#39;");
+  EXPECT_EQ(EscapeXml("±3σ [m/s]"), "±3σ [m/s]");  // UTF-8 passes through
 }
 
 TEST(HtmlPage, IsSelfContained) {
