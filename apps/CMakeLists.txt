@@ -10,7 +10,7 @@ irtrack_add_library(NAME irtrack_apps
 
 # irtrack campaign / campaign-merge (apps/campaign.h). MPI is optional: with
 # it, `mpirun -np K irtrack campaign ...` splits the jobs over the ranks.
-target_sources(irtrack_apps PRIVATE campaign.cc campaign_command.cc campaign_mpi.cc yaml_path.cc)
+target_sources(irtrack_apps PRIVATE campaign.cc campaign_tables.cc campaign_command.cc campaign_mpi.cc yaml_path.cc)
 # The project enables only CXX, so MPI is found as its CXX component; only
 # the C API is used (no deprecated C++ bindings).
 set(IRTRACK_WITH_MPI AUTO CACHE STRING "Build irtrack campaign with MPI: ON, OFF or AUTO (ON when found)")

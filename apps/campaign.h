@@ -118,6 +118,8 @@ JobLines ParsePartialRows(const CampaignDefinition& definition, const std::strin
                           const std::string& name);
 
 // runs.csv / timing.csv text of the finished jobs, sorted by job.
+// runs.partial.csv's text of these jobs (its header, then each job's lines).
+std::string PartialText(const CampaignDefinition& definition, const JobLines& jobs);
 std::string RunsCsv(const CampaignDefinition& definition, const JobLines& jobs);
 std::string TimingCsv(const CampaignDefinition& definition, const JobLines& jobs);
 
